@@ -1,0 +1,182 @@
+"""The parameter tree: one frozen dataclass per pipeline stage.
+
+Every field carries its range, step, unit and label as dataclass metadata, so
+the window can build its sliders generically and the command line can check a
+`--param section.name=value` override. Construction validates: a NaN or
+out-of-range value raises ValueError naming `section.field`.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+import tomllib
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any, ClassVar, TypeVar
+
+import tomli_w
+
+T = TypeVar("T")
+
+
+def param(default: T, *, lo: float, hi: float, step: float, unit: str, label: str) -> T:
+    """A numeric parameter with the metadata that the GUI and the validator read."""
+    meta = {"lo": lo, "hi": hi, "step": step, "unit": unit, "label": label}
+    return field(default=default, metadata=meta)  # type: ignore[no-any-return]
+
+
+def choice(default: str, *, options: tuple[str, ...], label: str) -> str:
+    """A parameter chosen from a fixed set of strings."""
+    return field(default=default, metadata={"options": options, "label": label})  # type: ignore[no-any-return]
+
+
+class Section:
+    """Validation shared by all parameter sections."""
+
+    SECTION: ClassVar[str] = ""
+
+    def __post_init__(self) -> None:
+        for f in dataclasses.fields(self):  # type: ignore[arg-type]
+            validate_field(self.SECTION, f, getattr(self, f.name))
+
+
+def validate_field(section: str, f: dataclasses.Field[Any], value: object) -> None:
+    name = f"{section}.{f.name}"
+    meta = f.metadata
+    if "options" in meta:
+        if value not in meta["options"]:
+            raise ValueError(f"{name}: {value!r} is not one of {', '.join(meta['options'])}")
+        return
+    if isinstance(value, bool) or not isinstance(value, int | float):
+        raise ValueError(f"{name}: expected a number, got {value!r}")
+    if isinstance(f.default, int) and not isinstance(value, int):
+        raise ValueError(f"{name}: expected an integer, got {value!r}")
+    if math.isnan(value) or math.isinf(value):
+        raise ValueError(f"{name}: {value} is not a finite number")
+    if not meta["lo"] <= value <= meta["hi"]:
+        raise ValueError(f"{name}: {value} is outside [{meta['lo']}, {meta['hi']}] {meta['unit']}")
+
+
+@dataclass(frozen=True, slots=True)
+class DepthParams(Section):
+    SECTION: ClassVar[str] = "depth"
+    camera_height_m: float = param(0.40, lo=0.05, hi=2.0, step=0.01, unit="m", label="Camera height")
+    slice_row: int = param(240, lo=0, hi=479, step=1, unit="px", label="Slice row")
+    band_floor_m: float = param(0.05, lo=0.0, hi=1.0, step=0.01, unit="m", label="Band floor")
+    band_ceiling_m: float = param(1.80, lo=0.1, hi=3.0, step=0.05, unit="m", label="Band ceiling")
+
+    def __post_init__(self) -> None:
+        Section.__post_init__(self)
+        if self.band_ceiling_m <= self.band_floor_m:
+            raise ValueError("depth.band_ceiling_m: must be above depth.band_floor_m")
+
+
+@dataclass(frozen=True, slots=True)
+class SpikeParams(Section):
+    SECTION: ClassVar[str] = "spikes"
+    slope_diff_rad: float = param(1.0, lo=0.05, hi=3.1, step=0.05, unit="rad", label="Spike threshold")
+    neighbor_gap_m: float = param(0.08, lo=0.005, hi=0.5, step=0.005, unit="m", label="Neighbour gap")
+    min_range_m: float = param(0.8, lo=0.1, hi=10.0, step=0.1, unit="m", label="Min range")
+    max_range_m: float = param(4.0, lo=0.5, hi=30.0, step=0.1, unit="m", label="Max range")
+
+
+@dataclass(frozen=True, slots=True)
+class AssociationParams(Section):
+    SECTION: ClassVar[str] = "association"
+    k: float = param(0.1, lo=0.0, hi=2.0, step=0.01, unit="m/m", label="k (per metre driven)")
+    m: float = param(0.02, lo=0.0, hi=0.5, step=0.001, unit="m/deg", label="m (per degree turned)")
+    l: float = param(0.05, lo=0.0, hi=1.0, step=0.005, unit="m", label="l (sensor error)")  # noqa: E741
+    cap_m: float = param(0.3, lo=0.01, hi=3.0, step=0.01, unit="m", label="Radius cap")
+    gate: str = choice("radius", options=("radius", "mahalanobis"), label="Gate")
+    mahalanobis_chi2: float = param(9.21, lo=0.1, hi=100.0, step=0.1, unit="chi2", label="Mahalanobis gate")
+    min_sightings: int = param(3, lo=1, hi=50, step=1, unit="frames", label="Minimum sightings")
+    tentative_ttl_frames: int = param(10, lo=1, hi=1000, step=1, unit="frames", label="Tentative lifetime")
+
+
+@dataclass(frozen=True, slots=True)
+class EkfParams(Section):
+    SECTION: ClassVar[str] = "ekf"
+    sigma_dist_per_m: float = param(0.05, lo=0.0, hi=2.0, step=0.005, unit="m/m", label="Odometry distance noise")
+    sigma_yaw_per_rad: float = param(0.35, lo=0.0, hi=2.0, step=0.01, unit="rad/rad", label="Odometry turn noise")
+    sigma_yaw_per_m: float = param(0.05, lo=0.0, hi=2.0, step=0.005, unit="rad/m", label="Odometry drift per metre")
+    sigma_range_m: float = param(0.02, lo=0.0005, hi=1.0, step=0.001, unit="m", label="Range noise")
+    sigma_range_per_m2: float = param(0.005, lo=0.0, hi=0.5, step=0.0005, unit="m/m^2", label="Range noise per m^2")
+    sigma_bearing_rad: float = param(0.01, lo=0.0005, hi=0.5, step=0.0005, unit="rad", label="Bearing noise")
+
+
+SECTIONS: tuple[type[Section], ...] = (DepthParams, SpikeParams, AssociationParams, EkfParams)
+
+
+@dataclass(frozen=True, slots=True)
+class SlamParams:
+    depth: DepthParams = field(default_factory=DepthParams)
+    spikes: SpikeParams = field(default_factory=SpikeParams)
+    association: AssociationParams = field(default_factory=AssociationParams)
+    ekf: EkfParams = field(default_factory=EkfParams)
+
+    def to_dict(self) -> dict[str, dict[str, Any]]:
+        return {f.name: dataclasses.asdict(getattr(self, f.name)) for f in dataclasses.fields(self)}
+
+    @staticmethod
+    def from_dict(tree: dict[str, Any]) -> SlamParams:
+        sections: dict[str, Any] = {}
+        by_name = {cls.SECTION: cls for cls in SECTIONS}
+        for key, values in tree.items():
+            if key not in by_name:
+                raise ValueError(f"{key}: unknown parameter section (known: {', '.join(by_name)})")
+            if not isinstance(values, dict):
+                raise ValueError(f"{key}: expected a table of parameters")
+            cls = by_name[key]
+            known = {f.name for f in dataclasses.fields(cls)}  # type: ignore[arg-type]
+            for name in values:
+                if name not in known:
+                    raise ValueError(f"{key}.{name}: unknown parameter")
+            sections[key] = cls(**values)
+        return SlamParams(**sections)
+
+    def with_value(self, dotted_name: str, value: object) -> SlamParams:
+        """A copy with one parameter changed; `dotted_name` is `section.field`."""
+        section_name, _, field_name = dotted_name.partition(".")
+        tree = self.to_dict()
+        if section_name not in tree or field_name not in tree[section_name]:
+            raise ValueError(f"{dotted_name}: unknown parameter")
+        tree[section_name][field_name] = value
+        return SlamParams.from_dict(tree)
+
+    def with_override(self, assignment: str) -> SlamParams:
+        """Apply a `section.name=value` string from the command line."""
+        name, sep, text = assignment.partition("=")
+        if not sep:
+            raise ValueError(f"{assignment}: expected section.name=value")
+        return self.with_value(name.strip(), parse_value(text.strip()))
+
+
+def parse_value(text: str) -> object:
+    for convert in (int, float):
+        try:
+            return convert(text)
+        except ValueError:
+            continue
+    return text
+
+
+def load_params(path: Path) -> SlamParams:
+    """Read a parameter TOML file; a missing table keeps its defaults."""
+    try:
+        tree = tomllib.loads(path.read_text(encoding="utf-8"))
+    except tomllib.TOMLDecodeError as error:
+        raise ValueError(f"{path}: {error}") from error
+    try:
+        return SlamParams.from_dict(tree)
+    except ValueError as error:
+        raise ValueError(f"{path}: {error}") from error
+
+
+def params_to_toml(params: SlamParams) -> str:
+    return tomli_w.dumps(params.to_dict())
+
+
+def field_specs(section: type[Section]) -> list[dataclasses.Field[Any]]:
+    """The fields of a section with their metadata, for building widgets."""
+    return list(dataclasses.fields(section))  # type: ignore[arg-type]
