@@ -1,0 +1,84 @@
+"""`slamdesk sim`: headless mapping in the simulator, measured against ground truth."""
+
+from __future__ import annotations
+
+import argparse
+import json
+import math
+import sys
+import time
+from pathlib import Path
+
+from app.headless import BACKENDS, run_sim, summarise, write_outputs
+from core.params import SlamParams, load_params
+from drivers.sim.drive_script import load_drive
+from drivers.sim.lab import SimLab
+from drivers.sim.world import load_world
+
+
+def add_arguments(parser: argparse.ArgumentParser) -> None:
+    parser.add_argument("--world", default="lab", help="world name in resources/worlds or a .toml path")
+    parser.add_argument("--drive", default="loop", help="drive script name in resources/drives or a .toml path")
+    parser.add_argument("--seconds", type=float, default=None, help="simulated seconds (default: the script's length)")
+    parser.add_argument("--seed", type=int, default=1, help="random seed for sensor and odometry noise")
+    parser.add_argument("--backend", default="ekf-spikes", help=f"SLAM backend ({', '.join(BACKENDS)})")
+    parser.add_argument("--params", type=Path, default=None, help="parameter TOML file")
+    parser.add_argument("--param", action="append", default=[], metavar="SECTION.NAME=VALUE",
+                        help="override one parameter (repeatable)")
+    parser.add_argument("--out", type=Path, default=Path("runs/sim"), help="output directory")
+    parser.add_argument("--direct", action="store_true",
+                        help="read the simulated encoders in-process instead of over the serial OI link (tests)")
+    parser.add_argument("--quiet", action="store_true", help="no progress bar")
+
+
+def build_params(args: argparse.Namespace) -> SlamParams:
+    params = load_params(args.params) if args.params else SlamParams()
+    for assignment in args.param:
+        params = params.with_override(assignment)
+    return params
+
+
+def run(args: argparse.Namespace) -> int:
+    if args.backend not in BACKENDS:
+        raise ValueError(f"unknown backend {args.backend!r} (known: {', '.join(BACKENDS)})")
+    params = build_params(args)
+    world = load_world(args.world)
+    script = load_drive(args.drive)
+    seconds = script.duration_s + 1.0 if args.seconds is None else args.seconds
+    if not math.isfinite(seconds) or seconds <= 0:
+        raise ValueError(f"--seconds: expected a positive number, got {seconds}")
+    lab = SimLab(world, args.seed, link_factory=None if args.direct else _serial_link_factory())
+    progress = None if args.quiet or not sys.stderr.isatty() else _progress_bar
+    start = time.perf_counter()
+    try:
+        record, state = run_sim(lab, script, seconds, params, progress)
+    finally:
+        lab.close()
+    wall = time.perf_counter() - start
+    summary = summarise(record, state, world.spike_truth_xy_m, world.start, wall, {
+        "world": world.name, "drive": script.name, "seed": args.seed, "backend": args.backend,
+        "seconds": seconds, "path_length_m": round(script.path_length_m, 3),
+        "link": "direct" if args.direct else "serial",
+    })
+    write_outputs(args.out, record, state, summary)
+    if progress is not None:
+        print(file=sys.stderr)
+    print(json.dumps({k: summary[k] for k in ("frames", "ate_rmse_m", "heading_err_pct", "landmarks", "nees_mean")}))
+    return 0
+
+
+def _serial_link_factory() -> type | None:
+    try:
+        from drivers.sim.serial_link import SerialLink
+    except ImportError:  # the serial OI path is not there yet: fall back, loudly
+        import logging
+
+        logging.getLogger(__name__).warning("serial OI link unavailable; reading the simulated encoders directly")
+        return None
+    return SerialLink
+
+
+def _progress_bar(done: int, total: int) -> None:
+    width = 40
+    filled = width * done // total
+    print(f"\r[{'#' * filled}{'.' * (width - filled)}] {done}/{total} frames", end="", file=sys.stderr)

@@ -1,0 +1,94 @@
+"""Depth processing: blanking masks, depth to metric points, the slice and the band pseudo-scan.
+
+The camera optical frame (z forward, x right, y down) is converted to the
+robot frame (x forward, y left, z up) here and nowhere else. The camera looks
+horizontally from `DepthParams.camera_height_m` above the floor.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+from numpy.typing import NDArray
+
+from core.params import DepthParams
+from core.records import DepthFrame, Intrinsics, Scan, frozen_array
+
+
+@dataclass(frozen=True, slots=True)
+class Blanked:
+    """A depth image with its masks. Bad data is marked, not deleted (seed 000)."""
+
+    stamp_s: float
+    depth_m: NDArray[np.float32]  # metres, NaN where human or bad
+    human: NDArray[np.bool_]
+    bad: NDArray[np.bool_]
+
+
+@dataclass(frozen=True, slots=True)
+class SlicePoints:
+    """One image row as points in the robot frame; NaN where the pixel was blanked."""
+
+    stamp_s: float
+    row: int
+    x_m: NDArray[np.float64]
+    y_m: NDArray[np.float64]
+    human: NDArray[np.bool_]
+    bad: NDArray[np.bool_]
+
+
+def blank(frame: DepthFrame) -> Blanked:
+    """Human mask from the player index, bad-data mask from zero (no reading) pixels."""
+    depth_mm = frame.depth_mm
+    bad = depth_mm == 0
+    human = frame.player_index > 0 if frame.player_index is not None else np.zeros_like(bad)
+    human &= ~bad
+    depth_m = depth_mm.astype(np.float32) * np.float32(0.001)
+    depth_m[bad | human] = np.nan
+    return Blanked(frame.stamp_s, frozen_array(depth_m), frozen_array(human), frozen_array(bad))
+
+
+def column_lateral(k: Intrinsics) -> NDArray[np.float64]:
+    """Robot-frame y per metre of depth for each image column (image x right = robot y negative)."""
+    return -(np.arange(k.width_px, dtype=float) - k.cx_px) / k.fx_px
+
+
+def to_points(blanked: Blanked, k: Intrinsics, params: DepthParams) -> NDArray[np.float32]:
+    """All pixels as robot-frame points (h, w, 3): x forward, y left, z up from the floor."""
+    z = blanked.depth_m
+    lateral = column_lateral(k).astype(np.float32)
+    down = ((np.arange(k.height_px, dtype=np.float32) - np.float32(k.cy_px)) / np.float32(k.fy_px))
+    x = z
+    y = z * lateral[None, :]
+    height = np.float32(params.camera_height_m) - z * down[:, None]
+    return np.stack([x, y, height], axis=-1)
+
+
+def slice_row(blanked: Blanked, k: Intrinsics, params: DepthParams) -> SlicePoints:
+    """The horizontal slice of seed 000: one image row as points in the robot frame."""
+    row = min(max(params.slice_row, 0), k.height_px - 1)
+    z = blanked.depth_m[row].astype(float)
+    return SlicePoints(
+        blanked.stamp_s, row, frozen_array(z), frozen_array(z * column_lateral(k)),
+        frozen_array(blanked.human[row]), frozen_array(blanked.bad[row]),
+    )
+
+
+def band_scan(blanked: Blanked, k: Intrinsics, params: DepthParams, range_min_m: float = 0.8,
+              range_max_m: float = 4.0) -> Scan:
+    """The pseudo-scan of seed 001 Eq. 7-9: per column, the nearest point between floor and ceiling.
+
+    A column with no valid point in the band is NaN (the Kinect reads both too
+    near and too far as 0, so beyond-range cannot be told from invalid).
+    """
+    z = blanked.depth_m
+    down = (np.arange(k.height_px, dtype=np.float32) - np.float32(k.cy_px)) / np.float32(k.fy_px)
+    height = np.float32(params.camera_height_m) - z * down[:, None]
+    in_band = (height >= params.band_floor_m) & (height <= params.band_ceiling_m)
+    nearest = np.where(in_band, z, np.inf).min(axis=0)  # NaN compares false: never in band
+    lateral = column_lateral(k)
+    ranges = nearest * np.sqrt(1.0 + lateral * lateral)
+    ranges = np.where(np.isfinite(ranges), ranges, np.nan)
+    angles = np.arctan(lateral)
+    return Scan(blanked.stamp_s, frozen_array(angles), frozen_array(ranges), range_min_m, range_max_m)
