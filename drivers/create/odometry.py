@@ -41,8 +41,8 @@ class EncoderOdometry:
         self._last = None
 
     def update(self, stamp_s: float, left_counts: int, right_counts: int,
-               max_step_counts: int = 32767) -> OdomDelta | None:
-        """The motion since the previous reading, or None for a baseline or an implausible jump."""
+               max_step_counts: int = 32767) -> tuple[OdomDelta, float] | None:
+        """(delta, path length in m) since the previous reading; None for a baseline or an implausible jump."""
         last, self._last = self._last, (left_counts, right_counts)
         if last is None:
             return None
@@ -52,7 +52,7 @@ class EncoderOdometry:
             return None
         distance_m, angle_rad = arc_from_wheels(d_left * self.m_per_count, d_right * self.m_per_count,
                                                 self.wheelbase_m)
-        return OdomDelta.from_arc(stamp_s, distance_m, angle_rad)
+        return OdomDelta.from_arc(stamp_s, distance_m, angle_rad), distance_m
 
 
 def distance_angle_delta(stamp_s: float, distance_mm: int, angle_deg: int) -> OdomDelta:
@@ -78,8 +78,8 @@ class OdometryAccumulator:
     def take(self, stamp_s: float | None = None) -> OdomDelta:
         """Everything since the previous take, then start again from zero."""
         total = self._total
-        if stamp_s is not None and total.dx_m == total.dy_m == total.dyaw_rad == 0.0:
-            total = OdomDelta(stamp_s, 0.0, 0.0, 0.0)
+        if stamp_s is not None:
+            total = OdomDelta(stamp_s, total.dx_m, total.dy_m, total.dyaw_rad)
         self._total = OdomDelta(total.stamp_s, 0.0, 0.0, 0.0)
         self.distance_m = 0.0
         return total
