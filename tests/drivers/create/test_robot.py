@@ -1,6 +1,7 @@
 """CreateRobot end to end over socket:// against the simulated Create, and its faults."""
 
 import math
+import socket
 import threading
 
 import numpy as np
@@ -207,10 +208,11 @@ def test_garbage_and_text_in_the_stream_are_survived() -> None:
 def test_open_errors_are_clear() -> None:
     with pytest.raises(ConnectionError, match="cannot open"):
         CreateRobot("socket://127.0.0.1:1", "create2").open()
-    with server_for("create2") as server:
-        # The simulator is a Create 2; a Create 1 layout never matches, so no frame is accepted.
+    # Something listens but never speaks OI (a wrong port, a robot that is off).
+    with socket.create_server(("127.0.0.1", 0)) as mute:
+        url = f"socket://127.0.0.1:{mute.getsockname()[1]}"
         with pytest.raises(TimeoutError, match="no sensor data"):
-            CreateRobot(server.url, "create1").open(timeout_s=0.3)
+            CreateRobot(url, "create1").open(timeout_s=0.3)
     with pytest.raises(ValueError, match="unknown robot model"):
         CreateRobot("loop://", "roomba")
 
