@@ -18,6 +18,7 @@ far, then steps in 15 ms sub-ticks and sends one frame per sub-tick.
 
 from __future__ import annotations
 
+import contextlib
 import logging
 import math
 import os
@@ -364,7 +365,8 @@ class SimCreateServer:
             self._send(codec.encode_packets(packet_ids, self._read_values(packet_ids)))
 
     def _counts(self, measured_m: float, side: int) -> int:
-        return (self._encoder_offset[side] + math.floor(measured_m / CREATE2_M_PER_COUNT + 0.5)) % ENCODER_MODULUS
+        counts = math.floor(measured_m / CREATE2_M_PER_COUNT + 0.5)
+        return (self._encoder_offset[side] + counts) % ENCODER_MODULUS
 
     def _read_values(self, packet_ids: Sequence[int]) -> dict[int, int]:
         """Sensor values for one read; reading 19 / 20 resets them, like the firmware."""
@@ -415,10 +417,8 @@ class SimCreateServer:
         with self._out_lock:
             conn, self._conn = self._conn, None
         if conn is not None:
-            try:
+            with contextlib.suppress(OSError):
                 conn.shutdown(socket.SHUT_RDWR)
-            except OSError:
-                pass
             conn.close()
 
     def _socket_loop(self) -> None:
@@ -477,10 +477,9 @@ class SimCreateServer:
                     self._conn = None
                     conn.close()
             if self._pty_master is not None:
-                try:
+                # Nobody reads the pty: drop the bytes, as a serial line would.
+                with contextlib.suppress(OSError):
                     os.write(self._pty_master, data)
-                except (BlockingIOError, OSError):
-                    pass  # nobody reads the pty: drop, as a serial line would
 
     def _open_pty(self) -> None:
         import pty

@@ -73,6 +73,7 @@ class SimKinect:
         self._cos_glancing = math.cos(math.radians(self.model.glancing_limit_deg))
         self._fb = k.fx_px * BASELINE_M
         self._sigma_disparity_px = self.model.noise_mm_per_m2 * 1e-3 * self._fb
+        self._noise_bank: NDArray[np.float32] | None = None
 
     def _floor_ceiling_depth(self) -> NDArray[np.float64]:
         h = self.model.height_m
@@ -164,18 +165,35 @@ class SimKinect:
 
     def _sensor(self, depth_m: NDArray[np.float64], label: NDArray[np.int8]) -> NDArray[np.uint16]:
         """Apply the disparity noise, 1/8-pixel quantisation, range limits and the SDK packing."""
+        # Disparity in 1/8-pixel steps, computed in place in float32 (this runs 30 times a second).
+        steps = depth_m.astype(np.float32)
         with np.errstate(divide="ignore"):
-            disparity = self._fb / depth_m.astype(np.float32)
-        noise = self.rng.standard_normal(depth_m.shape, dtype=np.float32)
-        disparity += noise * np.float32(self._sigma_disparity_px)
-        steps = np.rint(disparity * np.float32(1.0 / DISPARITY_STEP_PX))
-        with np.errstate(divide="ignore", invalid="ignore"):
-            measured_mm = np.float32(1000.0 * self._fb * (1.0 / DISPARITY_STEP_PX)) / steps
-        valid = ((measured_mm >= 1000.0 * self.model.min_range_m) & (measured_mm <= 1000.0 * self.model.max_range_m)
-                 & (label != LABEL_GLASS) & (label != LABEL_GLANCING))
-        mm = np.where(valid, np.rint(measured_mm), 0.0).astype(np.uint16)
-        player = np.where(valid & (label >= 1) & (label <= 6), label, 0).astype(np.uint16)
-        return (mm << 3) | player  # type: ignore[no-any-return]
+            np.divide(np.float32(self._fb / DISPARITY_STEP_PX), steps, out=steps)
+        steps += self._noise_slice(steps.size).reshape(steps.shape)
+        np.rint(steps, out=steps)
+        with np.errstate(divide="ignore"):
+            np.divide(np.float32(1000.0 * self._fb / DISPARITY_STEP_PX), steps, out=steps)  # now millimetres
+        valid = (steps >= np.float32(1000.0 * self.model.min_range_m)) & (steps <= np.float32(1000.0 * self.model.max_range_m))
+        valid &= label < LABEL_GLASS
+        mm = np.where(valid, steps, np.float32(0.0))
+        packed = np.rint(mm, out=mm).astype(np.uint16) << 3
+        people = valid & (label >= 1)
+        packed[people] |= label[people].astype(np.uint16)
+        return packed
+
+    def _noise_slice(self, size: int) -> NDArray[np.float32]:
+        """Disparity noise in 1/8-pixel units, drawn from a seeded bank at a random offset.
+
+        Drawing 300k normals per frame costs more than the whole rest of the
+        sensor model; a bank four frames long read at random offsets keeps the
+        statistics and the seed, at a fraction of the cost.
+        """
+        if self._noise_bank is None or self._noise_bank.size < 4 * size:
+            bank = self.rng.standard_normal(4 * size, dtype=np.float32)
+            bank *= np.float32(self._sigma_disparity_px / DISPARITY_STEP_PX)
+            self._noise_bank = bank
+        offset = int(self.rng.integers(0, self._noise_bank.size - size))
+        return self._noise_bank[offset: offset + size]
 
 
 def _cross(a: NDArray[np.float64], b: NDArray[np.float64]) -> NDArray[np.float64]:

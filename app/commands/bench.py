@@ -1,0 +1,41 @@
+"""`slamdesk bench`: one JSON object of median timings per stage, and the peak memory."""
+
+from __future__ import annotations
+
+import argparse
+import importlib
+import json
+import sys
+
+
+def add_arguments(parser: argparse.ArgumentParser) -> None:
+    parser.add_argument("--gui", action="store_true", help="also measure the window's redraw rate and stalls")
+    parser.add_argument("--frames", type=int, default=150, help="pipeline frames to time")
+
+
+def peak_rss_mb() -> float:
+    """Peak resident memory of this process in MiB."""
+    try:
+        import resource
+
+        kib = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss
+        return round(kib / (1024 * 1024) if sys.platform == "darwin" else kib / 1024, 1)
+    except ImportError:  # Windows
+        import psutil
+
+        info = psutil.Process().memory_info()
+        return round(getattr(info, "peak_wset", info.rss) / (1024 * 1024), 1)
+
+
+def run(args: argparse.Namespace) -> int:
+    if args.frames < 10:
+        raise ValueError("--frames: at least 10 frames are needed for a median")
+    from app.benchmarks import pipeline
+
+    results: dict[str, float] = dict(pipeline.run(frames=args.frames))
+    parts = ["app.benchmarks.oi"] + (["app.benchmarks.gui"] if args.gui else [])
+    for name in parts:
+        results.update(importlib.import_module(name).run())
+    results["peak_rss_mb"] = peak_rss_mb()
+    print(json.dumps(results))
+    return 0
