@@ -118,7 +118,8 @@ def wheel_speeds_mm_s(v_mps: float, omega_radps: float, wheelbase_m: float,
 
 
 def leds(bits: int, power_color: int, power_intensity: int) -> bytes:
-    for name, value in (("LED bits", bits), ("power colour", power_color), ("power intensity", power_intensity)):
+    checks = (("LED bits", bits), ("power colour", power_color), ("power intensity", power_intensity))
+    for name, value in checks:
         if not 0 <= value <= 255:
             raise ValueError(f"{name} {value} outside 0..255")
     return bytes([Opcode.LEDS, bits, power_color, power_intensity])

@@ -42,7 +42,7 @@ class EncoderOdometry:
 
     def update(self, stamp_s: float, left_counts: int, right_counts: int,
                max_step_counts: int = 32767) -> tuple[OdomDelta, float] | None:
-        """(delta, path length in m) since the previous reading; None for a baseline or an implausible jump."""
+        """(delta, path length m) since the previous reading; None for a baseline or a bad jump."""
         last, self._last = self._last, (left_counts, right_counts)
         if last is None:
             return None

@@ -92,7 +92,7 @@ class StreamParser:
         for ids in layouts:
             layout = _compile(ids)
             if layout.length > 255:
-                raise ValueError(f"stream layout {list(ids)} has {layout.length} bytes, more than a frame holds")
+                raise ValueError(f"stream layout {list(ids)} needs {layout.length} bytes; a frame holds 255")
             by_length.setdefault(layout.length, []).append(layout)
         self._layouts = by_length
 

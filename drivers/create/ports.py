@@ -29,7 +29,8 @@ class PortInfo:
 
 def available_ports() -> list[PortInfo]:
     """Every serial port the OS reports, likely Create cables first."""
-    ports = [PortInfo(p.device, p.description or "", p.hwid or "", p.vid, p.pid) for p in list_ports.comports()]
+    ports = [PortInfo(p.device, p.description or "", p.hwid or "", p.vid, p.pid)
+             for p in list_ports.comports()]
     return sorted(ports, key=lambda p: (not p.likely_create, p.device))
 
 

@@ -21,6 +21,7 @@ deterministic.
 
 from __future__ import annotations
 
+import contextlib
 import logging
 import math
 import threading
@@ -53,7 +54,9 @@ from drivers.create.status import (
 log = logging.getLogger(__name__)
 
 Listener = Callable[[RobotEvent], None]
-_SERIAL_ERRORS = (serial.SerialException, OSError, ValueError, TypeError, AttributeError)
+# pyserial raises SerialException (an OSError), and TypeError / AttributeError from a port closed under it.
+_SERIAL_ERRORS: tuple[type[BaseException], ...] = (
+    serial.SerialException, OSError, ValueError, TypeError, AttributeError)
 
 # Create 1 angle reads lose up to 1 degree each, so read 19/20 only after about
 # this much predicted turn, at least this often while moving, and once after a stop.
@@ -114,6 +117,9 @@ class CreateRobot:
         self._c1_read_requested = False
         self._c1_discard_read = True
         self._c1_stop_countdown: int | None = None
+        # Measured / commanded ratios seen at past reads: the floor's scrub and the wheel scale.
+        self._c1_turn_gain = 1.0
+        self._c1_distance_gain = 1.0
 
     # --- lifecycle -------------------------------------------------------
 
@@ -157,10 +163,8 @@ class CreateRobot:
         with self._write_lock:
             port, self._serial = self._serial, None
         if port is not None:
-            try:
+            with contextlib.suppress(*_SERIAL_ERRORS):
                 port.flush()
-            except _SERIAL_ERRORS:
-                pass
             port.close()
         with self._lock:
             self._link = LinkState.CLOSED
@@ -197,8 +201,9 @@ class CreateRobot:
         if not math.isfinite(distance_m) or not speed_mps > 0:
             raise ValueError(f"bad forward move: distance {distance_m} m at {speed_mps} m/s")
         v = math.copysign(speed_mps, distance_m)
+        sign = math.copysign(1.0, distance_m)
         return self._maneuver_run(abs(distance_m), lambda: self.drive(v, 0.0),
-                                  lambda acc, pending: math.copysign(1.0, distance_m) * (acc.distance_m + pending[0]),
+                                  lambda acc, pending: sign * (acc.distance_m + pending[0]),
                                   abs(v), timeout_s or 3.0 * abs(distance_m) / speed_mps + 2.0)
 
     def rotate(self, angle_rad: float, omega_radps: float = 0.5, timeout_s: float | None = None) -> OdomDelta:
@@ -206,8 +211,9 @@ class CreateRobot:
         if not math.isfinite(angle_rad) or not omega_radps > 0:
             raise ValueError(f"bad rotation: {angle_rad} rad at {omega_radps} rad/s")
         w = math.copysign(omega_radps, angle_rad)
+        sign = math.copysign(1.0, angle_rad)
         return self._maneuver_run(abs(angle_rad), lambda: self.drive(0.0, w),
-                                  lambda acc, pending: math.copysign(1.0, angle_rad) * (acc.total.dyaw_rad + pending[1]),
+                                  lambda acc, pending: sign * (acc.total.dyaw_rad + pending[1]),
                                   abs(w), timeout_s or 3.0 * abs(angle_rad) / omega_radps + 2.0)
 
     # --- readings --------------------------------------------------------
@@ -296,12 +302,18 @@ class CreateRobot:
                 if not command() and self._safety_stops != stops:
                     log.warning("move ended early: %s", self._hazards.describe())
                     break
+                seen = frames
+
+                def advanced(seen: int = seen) -> bool:
+                    return (self.frames_received > seen or self._closing.is_set()
+                            or self._link is not LinkState.CONNECTED)
+
                 with self._frame_cond:
-                    self._frame_cond.wait_for(
-                        lambda: self.frames_received > frames or self._closing.is_set()
-                        or self._link is not LinkState.CONNECTED, 0.5)
+                    self._frame_cond.wait_for(advanced, 0.5)
                     link, frames = self._link, self.frames_received
-                    done = progress(self._maneuver, (self._c1_pending_m, self._c1_pending_turn_rad))
+                    pending = (self._c1_pending_m * self._c1_distance_gain,
+                               self._c1_pending_turn_rad * self._c1_turn_gain)
+                    done = progress(self._maneuver, pending)
                 if link is not LinkState.CONNECTED:
                     raise ConnectionError(f"link to {self.port} lost during the move: {self._last_error}")
                 if self._safety_stops != stops:
@@ -393,7 +405,8 @@ class CreateRobot:
                 self._last_data_s = time.monotonic()
                 for frame in self._parser.feed(data):
                     self._on_frame(frame)
-            elif self.data_timeout_s is not None and time.monotonic() - self._last_data_s > self.data_timeout_s:
+            elif self.data_timeout_s is not None and (
+                    time.monotonic() - self._last_data_s > self.data_timeout_s):
                 self._on_silence()
 
     def _link_lost(self, error: BaseException) -> None:
@@ -403,10 +416,8 @@ class CreateRobot:
         with self._write_lock:
             port, self._serial = self._serial, None
         if port is not None:
-            try:
+            with contextlib.suppress(*_SERIAL_ERRORS):
                 port.close()
-            except _SERIAL_ERRORS:
-                pass
         with self._frame_cond:
             self._command_mm_s = (0, 0)
             self._last_error = message
@@ -418,7 +429,8 @@ class CreateRobot:
         """No data for data_timeout_s: like libcreate, send Start and restart the stream."""
         self._last_data_s = time.monotonic()
         with self._lock:
-            self._last_error = f"no sensor data from {self.port} for {self.data_timeout_s:g} s; restarting the stream"
+            self._last_error = (f"no sensor data from {self.port} for {self.data_timeout_s:g} s; "
+                                "restarting the stream")
             log.warning(self._last_error)
             self._handshake()
 
@@ -504,6 +516,10 @@ class CreateRobot:
             else:
                 distance_mm, angle_deg = values.get(19, 0), values[20]
                 self._add_delta(distance_angle_delta(stamp, distance_mm, angle_deg), distance_mm / 1000.0)
+                self._c1_turn_gain = _calibrated(self._c1_turn_gain, math.radians(angle_deg),
+                                                 self._c1_pending_turn_rad, math.radians(10.0))
+                self._c1_distance_gain = _calibrated(self._c1_distance_gain, distance_mm / 1000.0,
+                                                     self._c1_pending_m, 0.05)
             self._c1_pending_turn_rad = self._c1_pending_m = 0.0
             self._c1_frames_since_read = 0
             if self._c1_read_requested:
@@ -540,3 +556,11 @@ class CreateRobot:
                     listener(event)
                 except Exception:  # a broken listener must not kill the reader thread
                     log.exception("robot event listener failed on %s", kind)
+
+
+def _calibrated(gain: float, measured: float, predicted: float, min_predicted: float) -> float:
+    """Blend in measured / predicted when the prediction was big enough to judge and the ratio is sane."""
+    if abs(predicted) < min_predicted:
+        return gain
+    ratio = measured / predicted
+    return 0.5 * (gain + ratio) if 0.5 < ratio < 2.0 else gain

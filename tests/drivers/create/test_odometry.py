@@ -63,6 +63,7 @@ def test_accumulator_composes_and_take_restarts() -> None:
     acc.add(OdomDelta(2.0, 0.0, 0.0, math.pi / 2), 0.0)
     acc.add(OdomDelta.from_arc(3.0, 1.0, 0.0), 1.0)
     total = acc.take(3.5)
-    assert (total.stamp_s, total.dx_m, total.dy_m, total.dyaw_rad) == pytest.approx((3.5, 1.0, 1.0, math.pi / 2))
+    got = (total.stamp_s, total.dx_m, total.dy_m, total.dyaw_rad)
+    assert got == pytest.approx((3.5, 1.0, 1.0, math.pi / 2))
     again = acc.take(4.0)
     assert (again.dx_m, again.dy_m, again.dyaw_rad, again.stamp_s) == (0.0, 0.0, 0.0, 4.0)

@@ -76,7 +76,8 @@ def test_forward_1m_and_turn_90deg_match_the_noise_free_truth(model: str, yaw_to
         # Create 1: each angle read drops up to a degree (the firmware's remainder loss).
         assert math.degrees(turned.dyaw_rad) == pytest.approx(math.degrees(true_turn), abs=yaw_tol_deg)
         total = robot.take_odometry()
-        assert total.dx_m == pytest.approx(1.0, abs=0.01) and total.dyaw_rad == pytest.approx(true_turn, abs=0.07)
+        assert total.dx_m == pytest.approx(1.0, abs=0.01)
+        assert total.dyaw_rad == pytest.approx(true_turn, abs=0.07)
         assert server.wheel_speeds_mps == (0.0, 0.0)
 
 
@@ -88,7 +89,8 @@ def test_create2_odometry_follows_the_error_model() -> None:
         model_turn = (body.measured_right_m - body.measured_left_m) / body.wheelbase_m
         true_turn = body.pose.yaw_rad
         # What the encoders say, not the truth: a turn in place reads about 25 % long.
-        assert turned.dyaw_rad == pytest.approx(model_turn, abs=2 * CREATE2_M_PER_COUNT / body.wheelbase_m + 1e-3)
+        quantum_rad = 2 * CREATE2_M_PER_COUNT / body.wheelbase_m
+        assert turned.dyaw_rad == pytest.approx(model_turn, abs=quantum_rad + 1e-3)
         assert turned.dyaw_rad / true_turn == pytest.approx(1.25, abs=0.05)
 
 
@@ -117,7 +119,8 @@ def test_dead_man_stops_the_robot() -> None:
 def test_bump_stops_the_robot_and_blocks_forward_motion() -> None:
     events = Events()
     wall = world(box=[{"center": [0.5, 0.0], "size_m": [0.1, 2.0], "height_m": 0.3}])
-    with server_for("create2", world=wall) as server, CreateRobot(server.url, "create2", dead_man_s=5.0) as robot:
+    with server_for("create2", world=wall) as server, \
+            CreateRobot(server.url, "create2", dead_man_s=5.0) as robot:
         robot.add_listener(events)
         robot.drive(0.3, 0.0)
         assert events.wait(EVENT_SAFETY_STOP)
@@ -148,7 +151,8 @@ def test_override_lets_the_robot_push_on_a_bump() -> None:
 def test_cliff_stops_the_robot_and_is_reported() -> None:
     events = Events()
     cliffy = world(cliff=[{"min": [0.3, -1.0], "max": [1.0, 1.0]}])
-    with server_for("create1", world=cliffy) as server, CreateRobot(server.url, "create1", dead_man_s=5.0) as robot:
+    with server_for("create1", world=cliffy) as server, \
+            CreateRobot(server.url, "create1", dead_man_s=5.0) as robot:
         robot.add_listener(events)
         robot.drive(0.3, 0.0)
         assert events.wait(EVENT_SAFETY_STOP)
@@ -160,7 +164,8 @@ def test_cliff_stops_the_robot_and_is_reported() -> None:
 
 def test_unplug_mid_stream_reports_stops_and_reconnects() -> None:
     events = Events()
-    with server_for("create2") as server, CreateRobot(server.url, "create2", dead_man_s=None, **FAST) as robot:
+    with server_for("create2") as server, \
+            CreateRobot(server.url, "create2", dead_man_s=None, **FAST) as robot:
         robot.add_listener(events)
         robot.drive(0.2, 0.0)
         wait_for_stop(server, robot)
@@ -199,7 +204,8 @@ def test_garbage_and_text_in_the_stream_are_survived() -> None:
     with server_for("create2") as server, CreateRobot(server.url, "create2") as robot:
         rng = np.random.default_rng(7)
         for _ in range(5):
-            server.inject(rng.integers(0, 256, 40, dtype=np.uint8).tobytes() + b"battery-current-zero 258\r\n")
+            noise = rng.integers(0, 256, 40, dtype=np.uint8).tobytes()
+            server.inject(noise + b"battery-current-zero 258\r\n")
         start = robot.frames_received
         assert robot.wait_for_frames(start + 20, 3.0)
         assert robot.status().oi_mode is OIMode.SAFE
@@ -219,8 +225,10 @@ def test_open_errors_are_clear() -> None:
 
 def test_lockstep_is_deterministic() -> None:
     def run() -> tuple[float, float, float]:
-        with SimCreateServer(world=world(), model="create2", clock="lockstep", rng=np.random.default_rng(5)) as server:
-            robot = CreateRobot(server.url, "create2", dead_man_s=None, data_timeout_s=None, stamp_source="frames")
+        rng = np.random.default_rng(5)
+        with SimCreateServer(world=world(), model="create2", clock="lockstep", rng=rng) as server:
+            robot = CreateRobot(server.url, "create2", dead_man_s=None, data_timeout_s=None,
+                                stamp_source="frames")
             robot.open(timeout_s=None)
             try:
                 robot.drive(0.3, 0.4)
