@@ -12,7 +12,7 @@ from pathlib import Path
 from app.headless import BACKENDS, run_sim, summarise, write_outputs
 from core.params import SlamParams, load_params
 from drivers.sim.drive_script import load_drive
-from drivers.sim.lab import SimLab
+from drivers.sim.lab import LinkFactory, SimLab
 from drivers.sim.world import load_world
 
 
@@ -67,14 +67,9 @@ def run(args: argparse.Namespace) -> int:
     return 0
 
 
-def _serial_link_factory() -> type | None:
-    try:
-        from drivers.sim.serial_link import SerialLink
-    except ImportError:  # the serial OI path is not there yet: fall back, loudly
-        import logging
+def _serial_link_factory() -> LinkFactory:
+    from drivers.sim.serial_link import SerialLink
 
-        logging.getLogger(__name__).warning("serial OI link unavailable; reading the simulated encoders directly")
-        return None
     return SerialLink
 
 

@@ -12,13 +12,14 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from collections.abc import Callable
 from typing import Protocol
 
 import numpy as np
 
 from core.records import DepthFrame, Intrinsics, OdomDelta, Truth
 from drivers.sim.kinect import KinectModel, SimKinect
-from drivers.sim.kinematics import CREATE1_WHEELBASE_M, OdometryErrorProfile, SimRobotBody
+from drivers.sim.kinematics import CREATE2_WHEELBASE_M, OdometryErrorProfile, SimRobotBody
 from drivers.sim.world import World
 
 FRAME_DT_S = 1.0 / 30.0
@@ -44,10 +45,15 @@ class RobotLink(Protocol):
     def close(self) -> None: ...
 
 
+LinkFactory = Callable[[World, np.random.Generator, OdometryErrorProfile | None], RobotLink]
+
+
 class DirectLink:
     """Reads the simulated encoders in-process, the way the Create 2 odometry does (no serial port)."""
 
-    def __init__(self, body: SimRobotBody, nominal_wheelbase_m: float = CREATE1_WHEELBASE_M) -> None:
+    def __init__(self, world: World, rng: np.random.Generator, profile: OdometryErrorProfile | None,
+                 nominal_wheelbase_m: float = CREATE2_WHEELBASE_M) -> None:
+        body = SimRobotBody(world, world.start, rng, profile, wheelbase_m=nominal_wheelbase_m)
         self._body = body
         self._wheelbase_m = nominal_wheelbase_m
         self._left_m = body.measured_left_m
@@ -76,14 +82,13 @@ class DirectLink:
 class SimLab:
     """A world with a robot and a Kinect, stepped one camera frame at a time."""
 
-    def __init__(self, world: World, seed: int, link_factory: type | None = None,
+    def __init__(self, world: World, seed: int, link_factory: LinkFactory | None = None,
                  profile: OdometryErrorProfile | None = None, kinect: KinectModel | None = None) -> None:
         self.world = world
         rng = np.random.default_rng(seed)
         body_rng, camera_rng = rng.spawn(2)
         self.kinect = SimKinect(world, camera_rng, kinect)
-        body = SimRobotBody(world, world.start, body_rng, profile)
-        self.link: RobotLink = DirectLink(body) if link_factory is None else link_factory(body)
+        self.link: RobotLink = (link_factory or DirectLink)(world, body_rng, profile)
         self.time_s = 0.0
 
     @property

@@ -32,3 +32,8 @@ def test_bad_toml_is_an_error_naming_the_file(tmp_path: Path) -> None:
     path.write_text("[spikes]\nslope_diff_rad = \n")
     with pytest.raises(ValueError, match="bad.toml"):
         load_params(path)
+
+
+def test_shipped_defaults_file_matches_the_code() -> None:
+    path = Path(__file__).resolve().parents[2] / "resources" / "defaults.toml"
+    assert load_params(path) == SlamParams()
