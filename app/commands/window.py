@@ -1,0 +1,74 @@
+"""`slamdesk` without a command: the operator window on the simulated lab.
+
+`--screenshot FILE.png --seconds N` runs the simulator for N simulated seconds
+(driving the loop script), renders the window offscreen and exits: a quick
+visual check that needs no display.
+"""
+
+from __future__ import annotations
+
+import argparse
+import logging
+import math
+import os
+import sys
+import tempfile
+from pathlib import Path
+
+log = logging.getLogger(__name__)
+
+
+def add_arguments(parser: argparse.ArgumentParser) -> None:
+    parser.add_argument("--world", default=None,
+                        help="simulated world to open (default: the last one, or lab)")
+    parser.add_argument("--seed", type=int, default=None, help="simulator noise seed")
+    parser.add_argument("--params", type=Path, default=None, help="parameter TOML file to start with")
+    parser.add_argument("--screenshot", type=Path, default=None, metavar="FILE.png",
+                        help="run headless, save an image of the window and exit")
+    parser.add_argument("--seconds", type=float, default=20.0, help="simulated seconds before --screenshot")
+    parser.add_argument("--drive", default="loop", help="drive script used for --screenshot")
+    parser.add_argument("--tick-ms", type=int, default=33, help="worker tick interval in ms (33 = 30 Hz)")
+
+
+def run(args: argparse.Namespace) -> int:
+    if args.screenshot is not None:
+        if not math.isfinite(args.seconds) or args.seconds <= 0:
+            raise ValueError(f"--seconds: expected a positive number, got {args.seconds}")
+        if not (os.environ.get("DISPLAY") or os.environ.get("WAYLAND_DISPLAY")) or sys.platform == "win32":
+            os.environ.setdefault("QT_QPA_PLATFORM", "offscreen")
+    from PySide6.QtCore import QSettings
+    from PySide6.QtWidgets import QApplication
+
+    from app.window import dialogs
+    from app.window.connect_dialog import ConnectChoice
+    from core.params import SlamParams, load_params
+
+    params = load_params(args.params) if args.params else SlamParams()
+    app = QApplication.instance() or QApplication(sys.argv[:1])
+    app.setOrganizationName(dialogs.ORGANISATION)
+    app.setApplicationName(dialogs.APPLICATION)
+    if args.screenshot is not None:
+        return _screenshot(args, params)
+    from app.window.main_window import MainWindow
+
+    window = MainWindow(QSettings(), params, args.tick_ms)
+    last = window.last_choice()
+    window.connect_source(ConnectChoice("sim", args.world or last.world,
+                                        last.seed if args.seed is None else args.seed))
+    window.show()
+    return int(app.exec())
+
+
+def _screenshot(args: argparse.Namespace, params: object) -> int:
+    from app.window.screenshot import render_after
+
+    if sys.platform == "win32" or os.environ.get("QT_QPA_PLATFORM") != "offscreen":
+        log.info("rendering with the %s platform", os.environ.get("QT_QPA_PLATFORM", "default"))
+    with tempfile.TemporaryDirectory() as scratch:  # never touch the operator's saved settings
+        ok, reason = render_after(Path(scratch), args.screenshot, args.seconds, args.world or "lab",
+                                  args.seed if args.seed is not None else 1, args.drive, params)
+    if not ok:
+        print(f"slamdesk: screenshot failed: {reason}", file=sys.stderr)
+        return 1
+    print(f"saved {args.screenshot}")
+    return 0

@@ -1,0 +1,99 @@
+"""Pure drawing geometry for the map: circles, rings, covariance ellipses, robot marker.
+
+Every function returns NaN-separated polylines (x, y) so one pyqtgraph curve
+draws any number of shapes with `connect="finite"` and is updated in place.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Sequence
+
+import numpy as np
+from filterpy.stats import covariance_ellipse
+from numpy.typing import NDArray
+
+from core.records import Landmark, Pose2D
+
+FloatArray = NDArray[np.float64]
+EMPTY: tuple[FloatArray, FloatArray] = (np.zeros(0), np.zeros(0))
+_SEGMENTS = 40
+_UNIT = np.exp(1j * np.linspace(0.0, 2.0 * math.pi, _SEGMENTS + 1))
+
+
+def join(shapes: Sequence[FloatArray]) -> tuple[FloatArray, FloatArray]:
+    """Complex-valued closed outlines joined into one NaN-separated (x, y) pair."""
+    if not shapes:
+        return EMPTY
+    gap = np.array([complex(np.nan, np.nan)])
+    z = np.concatenate([part for shape in shapes for part in (shape, gap)])
+    return z.real.copy(), z.imag.copy()
+
+
+def circles(centers_xy: FloatArray, radii_m: FloatArray) -> tuple[FloatArray, FloatArray]:
+    """One circle per centre; radii broadcast against the centres."""
+    centers = np.asarray(centers_xy, dtype=float).reshape(-1, 2)
+    if not len(centers):
+        return EMPTY
+    radii = np.broadcast_to(np.asarray(radii_m, dtype=float), (len(centers),))
+    z = (centers[:, 0] + 1j * centers[:, 1])[:, None] + radii[:, None] * _UNIT[None, :]
+    z = np.concatenate([z, np.full((len(centers), 1), complex(np.nan, np.nan))], axis=1)
+    return z.real.ravel(), z.imag.ravel()
+
+
+def ring_radii(observations: int, per_ring: int = 5, cap: int = 6,
+               base_m: float = 0.06, spacing_m: float = 0.035) -> FloatArray:
+    """Concentric re-detection rings (seed 000 Fig. 8): one per `per_ring` sightings, at most `cap`."""
+    count = min(cap, max(1, observations // per_ring))
+    return base_m + spacing_m * np.arange(count, dtype=float)
+
+
+def landmark_rings(landmarks: Sequence[Landmark], per_ring: int = 5,
+                   cap: int = 6) -> tuple[FloatArray, FloatArray]:
+    centers: list[tuple[float, float]] = []
+    radii: list[float] = []
+    for lm in landmarks:
+        for r in ring_radii(lm.observations, per_ring, cap):
+            centers.append((lm.x_m, lm.y_m))
+            radii.append(float(r))
+    return circles(np.array(centers).reshape(-1, 2), np.array(radii))
+
+
+def ellipse(x_m: float, y_m: float, cov: FloatArray, deviations: float = 2.0) -> FloatArray | None:
+    """The `deviations`-sigma ellipse of a 2x2 covariance as a closed complex outline."""
+    cov = np.asarray(cov, dtype=float)
+    if not np.all(np.isfinite(cov)):
+        return None
+    sym = 0.5 * (cov + cov.T)  # guard against round-off asymmetry from the filter
+    angle, semi_major, semi_minor = covariance_ellipse(sym, deviations=deviations)
+    rotation = complex(math.cos(angle), math.sin(angle))
+    return complex(x_m, y_m) + rotation * (semi_major * _UNIT.real + 1j * semi_minor * _UNIT.imag)  # type: ignore[no-any-return]
+
+
+def landmark_ellipses(landmarks: Sequence[Landmark],
+                      deviations: float = 2.0) -> tuple[FloatArray, FloatArray]:
+    shapes = []
+    for lm in landmarks:
+        cov = np.array([[lm.cov_xx, lm.cov_xy], [lm.cov_xy, lm.cov_yy]])
+        outline = ellipse(lm.x_m, lm.y_m, cov, deviations)
+        if outline is not None:
+            shapes.append(outline)
+    return join(shapes)
+
+
+def robot_marker(pose: Pose2D, length_m: float = 0.3) -> tuple[FloatArray, FloatArray]:
+    """A disc with a heading line: the Create seen from above (radius about 0.17 m)."""
+    body = complex(pose.x_m, pose.y_m) + 0.17 * _UNIT
+    heading = complex(math.cos(pose.yaw_rad), math.sin(pose.yaw_rad))
+    nose = np.array([complex(pose.x_m, pose.y_m), complex(pose.x_m, pose.y_m) + length_m * heading])
+    return join([body, nose])
+
+
+def pair_lines(starts_xy: FloatArray, ends_xy: FloatArray) -> tuple[FloatArray, FloatArray]:
+    """Separate straight lines from each start to its end."""
+    starts = np.asarray(starts_xy, dtype=float).reshape(-1, 2)
+    ends = np.asarray(ends_xy, dtype=float).reshape(-1, 2)
+    if not len(starts):
+        return EMPTY
+    xy = np.stack([starts, ends, np.full_like(starts, np.nan)], axis=1).reshape(-1, 2)
+    return xy[:, 0].copy(), xy[:, 1].copy()

@@ -1,0 +1,250 @@
+"""The operator window: docks around the map, a redraw timer, and the session wiring.
+
+The window owns no robot state: the worker owns the source and SLAM state,
+`SessionModel` holds the latest update for drawing, the teleop controller
+holds what the operator is pressing, the parameter panel the current params.
+"""
+
+from __future__ import annotations
+
+import logging
+import time
+from collections.abc import Callable
+from pathlib import Path
+
+from PySide6.QtCore import QSettings, Qt, QTimer, Signal
+from PySide6.QtGui import QCloseEvent
+from PySide6.QtWidgets import QApplication, QDockWidget, QMainWindow, QPlainTextEdit, QVBoxLayout, QWidget
+
+from app.window import dialogs
+from app.window.actions import build_menus, build_toolbar
+from app.window.banner import Banner
+from app.window.connect_dialog import ConnectChoice
+from app.window.depth_view import DepthView
+from app.window.keys import TeleopKeys
+from app.window.log_bridge import QtLogHandler
+from app.window.map_view import MapView
+from app.window.model import SessionModel
+from app.window.param_panel import ParamPanel
+from app.window.records import FrameUpdate, SourceInfo
+from app.window.session import Session
+from app.window.slice_plot import SlicePlot
+from app.window.source import SimSource
+from app.window.status import StatusBar
+from app.window.teleop import TeleopController
+from app.window.teleop_panel import TeleopPanel
+from app.window.worker import SourceFactory
+from core.params import SlamParams
+from drivers.sim.drive_script import load_drive
+
+log = logging.getLogger(__name__)
+REDRAW_MS = 33  # about 30 Hz, independent of the source's rate
+SourceChooser = Callable[[ConnectChoice], SourceFactory | None]
+
+
+def default_sources(choice: ConnectChoice) -> SourceFactory | None:
+    """The factory for a choice, or None when that kind of source is not available."""
+    if choice.kind == "sim":
+        return lambda: SimSource(choice.world, choice.seed)
+    return None
+
+
+class MainWindow(QMainWindow):
+    redrawn = Signal()
+
+    def __init__(self, settings: QSettings, params: SlamParams | None = None, tick_interval_ms: int = 33,
+                 sources: SourceChooser = default_sources) -> None:
+        super().__init__()
+        self.setWindowTitle("SlamDesk")
+        self.settings = settings
+        self.tick_interval_ms = tick_interval_ms
+        self._sources = sources
+        self.model = SessionModel()
+        self.session = Session(self)
+        self.teleop = TeleopController(parent=self)
+        self._build_widgets(params)
+        self.actions_by_name = build_menus(self)
+        self.estop_button = build_toolbar(self)
+        self._wire()
+        self.redraws = 0
+        self._redraw_times: list[float] = []
+        self._drawn_version = -1
+        self._redraw_timer = QTimer(self)
+        self._redraw_timer.setInterval(REDRAW_MS)
+        self._redraw_timer.timeout.connect(self.redraw)
+        self._redraw_timer.start()
+        self.resize(1500, 950)
+        dialogs.restore_window(self)
+
+    def _build_widgets(self, params: SlamParams | None) -> None:
+        self.map = MapView()
+        self.banner = Banner()
+        central = QWidget()
+        column = QVBoxLayout(central)
+        column.setContentsMargins(0, 0, 0, 0)
+        column.addWidget(self.banner)
+        column.addWidget(self.map, 1)
+        self.setCentralWidget(central)
+        self.depth_view = DepthView()
+        self.slice_plot = SlicePlot()
+        self.params = ParamPanel(params)
+        self.teleop_panel = TeleopPanel(self.teleop)
+        self.log_view = QPlainTextEdit()
+        self.log_view.setReadOnly(True)
+        self.log_view.setMaximumBlockCount(500)
+        self.docks: dict[str, QDockWidget] = {}
+        right, left = Qt.DockWidgetArea.RightDockWidgetArea, Qt.DockWidgetArea.LeftDockWidgetArea
+        bottom = Qt.DockWidgetArea.BottomDockWidgetArea
+        docks: tuple[tuple[str, str, QWidget, Qt.DockWidgetArea], ...] = (
+            ("depth", "Depth", self.depth_view, right), ("slice", "Slice", self.slice_plot, right),
+            ("teleop", "Teleop", self.teleop_panel, left), ("params", "Parameters", self.params, left),
+            ("log", "Log", self.log_view, bottom))
+        for name, title, widget, area in docks:
+            dock = QDockWidget(title, self)
+            dock.setObjectName(f"dock_{name}")
+            dock.setWidget(widget)
+            self.addDockWidget(area, dock)
+            self.docks[name] = dock
+        self.docks["log"].hide()
+        self.status = StatusBar()
+        self.setStatusBar(self.status)
+        self.resizeDocks([self.docks["teleop"], self.docks["params"]], [200, 700], Qt.Orientation.Vertical)
+        self.resizeDocks([self.docks["teleop"], self.docks["depth"]], [370, 560], Qt.Orientation.Horizontal)
+
+    def _wire(self) -> None:
+        self.session.update_ready.connect(self._on_update)
+        self.session.opened.connect(self._on_opened)
+        self.session.link_changed.connect(self.status.set_link)
+        self.session.failed.connect(self._on_failed)
+        self.teleop.command.connect(self.session.send_command)
+        self.params.params_changed.connect(self.session.send_params)
+        self.params.load_requested.connect(self.ask_load_params)
+        self.params.save_requested.connect(self.ask_save_params)
+        self.params.file_failed.connect(lambda text: self.status.set_warning(text))
+        self._keys = TeleopKeys(self.teleop, self)
+        QApplication.instance().installEventFilter(self._keys)  # type: ignore[union-attr]
+        self._log_handler = QtLogHandler(logging.INFO)
+        self._log_handler.emitter.record.connect(self._on_log)
+        logging.getLogger().addHandler(self._log_handler)
+
+    # --- sources -----------------------------------------------------------------
+    def connect_source(self, choice: ConnectChoice, stop_at_s: float | None = None) -> bool:
+        factory = self._sources(choice)
+        if factory is None:
+            self.banner.show_message(dialogs.HARDWARE_UNAVAILABLE, "info")
+            log.warning("source %s is not available", choice.kind)
+            return False
+        self.teleop.stop()
+        self.model.reset()
+        self.session.open(factory, self.params.params, self.tick_interval_ms, stop_at_s, self.teleop.estop)
+        self.settings.setValue("source/world", choice.world)
+        self.settings.setValue("source/seed", choice.seed)
+        self.banner.hide()
+        return True
+
+    def last_choice(self) -> ConnectChoice:
+        return ConnectChoice("sim", str(self.settings.value("source/world", "lab")),
+                             int(self.settings.value("source/seed", 1)))  # type: ignore[call-overload]
+
+    def choose_source(self) -> None:
+        choice = dialogs.ask_connect(self, self.last_choice())
+        if choice is not None:
+            self.connect_source(choice)
+
+    def disconnect_source(self) -> None:
+        self.teleop.stop()
+        self.session.close()
+
+    def _on_opened(self, info: SourceInfo) -> None:
+        self.model.reset(info)
+        self.status.set_source(info.name)
+        self.map.set_outline(info.outline_xy_m)
+        self.slice_plot.set_field_of_view(info.intrinsics)
+
+    def _on_update(self, update: FrameUpdate) -> None:
+        self.model.accept(update)  # cheap: drawing waits for the redraw timer
+
+    def _on_failed(self, message: str) -> None:
+        self.teleop.stop()  # also sends (0, 0); the worker has already halted the robot
+        self.banner.show_message(f"The robot was stopped: {message}. Use File > Connect to start again.")
+        self.status.set_warning(message)
+        log.error("worker error: %s", message)
+
+    def _on_log(self, level: int, text: str) -> None:
+        self.log_view.appendPlainText(text)
+        if level >= logging.WARNING:
+            self.status.set_warning(text.split(": ", 1)[-1])
+
+    # --- drawing -----------------------------------------------------------------
+    def redraw(self) -> None:
+        update = self.model.latest
+        if update is None or self.model.version == self._drawn_version:
+            return
+        self._drawn_version = self.model.version
+        result = update.result
+        if not self.docks["depth"].isHidden():
+            self.depth_view.draw(result.blanked, result.slice.row)
+        if not self.docks["slice"].isHidden():
+            self.slice_plot.draw(result.slice, result.spikes)
+        self.map.draw(self.model)
+        self.status.show_update(update, self.gui_fps())
+        self.redraws += 1
+        now = time.perf_counter()
+        self._redraw_times = [t for t in self._redraw_times if now - t < 1.0] + [now]
+        self.redrawn.emit()
+
+    def gui_fps(self) -> float:
+        return float(len(self._redraw_times))
+
+    # --- robot ---------------------------------------------------------------------
+    def set_estop(self, engaged: bool) -> None:
+        self.teleop.set_estop(engaged)
+        self.session.send_estop(engaged)
+        if self.estop_button.isChecked() != engaged:
+            self.estop_button.setChecked(engaged)
+        if engaged:
+            self.actions_by_name["autopilot"].setChecked(False)
+            self.session.send_autopilot(None)
+        self.status.set_warning("EMERGENCY STOP engaged" if engaged else "emergency stop released")
+
+    def set_autopilot(self, on: bool) -> None:
+        if on and self.teleop.estop:
+            self.actions_by_name["autopilot"].setChecked(False)
+            return
+        self.session.send_autopilot(load_drive("loop") if on else None)
+
+    def set_paused(self, paused: bool) -> None:
+        self.teleop.stop()
+        self.session.send_paused(paused)
+
+    # --- files and dialogs -----------------------------------------------------------
+    def ask_load_params(self) -> None:
+        path = dialogs.ask_open_params(self)
+        if path is not None:
+            self.params.load_from(path)
+
+    def ask_save_params(self) -> None:
+        path = dialogs.ask_save_params(self)
+        if path is not None:
+            self.params.save_to(path)
+
+    def ask_screenshot(self) -> None:
+        path = dialogs.ask_save_image(self)
+        if path is not None:
+            self.save_screenshot(path)
+
+    def save_screenshot(self, path: Path) -> bool:
+        self.redraw()
+        return bool(self.grab().save(str(path)))
+
+    def show_about(self) -> None:
+        dialogs.show_about(self)
+
+    def closeEvent(self, event: QCloseEvent) -> None:  # noqa: N802 - Qt override
+        self.teleop.stop()
+        self._redraw_timer.stop()
+        dialogs.save_window(self)
+        self.session.close(wait_ms=3000)  # the one bounded wait: the robot must be stopped on exit
+        QApplication.instance().removeEventFilter(self._keys)  # type: ignore[union-attr]
+        logging.getLogger().removeHandler(self._log_handler)
+        super().closeEvent(event)

@@ -1,0 +1,63 @@
+"""The current slice seen from above in the robot frame, with detected and rejected spikes.
+
+Forward (x) points up and left (y) points left, as the operator sees the depth
+image, so the slice and the image match left for left.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pyqtgraph as pg
+from PySide6.QtWidgets import QVBoxLayout, QWidget
+
+from app.window import geometry
+from core.depth import SlicePoints, column_lateral
+from core.records import Intrinsics, Pose2D
+from core.spikes import Spikes
+
+
+class SlicePlot(QWidget):
+    def __init__(self, parent: QWidget | None = None) -> None:
+        super().__init__(parent)
+        self.plot = pg.PlotWidget()
+        self.plot.setMenuEnabled(False)
+        item = self.plot.getPlotItem()
+        item.setAspectLocked(True)
+        item.showGrid(x=True, y=True, alpha=0.25)
+        item.getViewBox().invertX(True)  # robot y (left) increases to the left of the screen
+        item.setLabel("bottom", "y, left (m)")
+        item.setLabel("left", "x, forward (m)")
+        item.addLegend(offset=(5, 5), labelTextSize="8pt")
+        self.fov = item.plot(pen=pg.mkPen((150, 150, 150), width=1, style=pg.QtCore.Qt.PenStyle.DashLine))
+        self.robot = item.plot(pen=pg.mkPen((230, 230, 230), width=2), connect="finite")
+        self.points = item.plot(pen=pg.mkPen((90, 170, 255), width=1.5), connect="finite", name="slice")
+        self.rejected = item.plot(pen=None, symbol="o", symbolSize=7, symbolPen=pg.mkPen((255, 90, 90, 110)),
+                                  symbolBrush=None, name="rejected")
+        self.spikes = item.plot(pen=None, symbol="o", symbolSize=10, symbolPen=pg.mkPen("w"),
+                                symbolBrush=(255, 30, 30), name="spikes")
+        rx, ry = geometry.robot_marker(Pose2D(0.0, 0.0, 0.0), 0.3)
+        self.robot.setData(ry, rx)  # plotted as (y, x): forward is up
+        item.setXRange(-2.5, 2.5)
+        item.setYRange(-0.3, 4.5)
+        layout = QVBoxLayout(self)
+        layout.setContentsMargins(2, 2, 2, 2)
+        layout.addWidget(self.plot)
+        self._fov_for: Intrinsics | None = None
+
+    def set_field_of_view(self, intrinsics: Intrinsics, range_m: float = 4.5) -> None:
+        if intrinsics == self._fov_for:
+            return
+        lateral = column_lateral(intrinsics)
+        angles = [math.atan(lateral[0]), math.atan(lateral[-1])]
+        arc = np.linspace(angles[0], angles[1], 30)
+        x = np.concatenate([[0.0], range_m * np.cos(arc), [0.0]])
+        y = np.concatenate([[0.0], range_m * np.sin(arc), [0.0]])
+        self.fov.setData(y, x)
+        self._fov_for = intrinsics
+
+    def draw(self, sliced: SlicePoints, found: Spikes) -> None:
+        self.points.setData(np.asarray(sliced.y_m), np.asarray(sliced.x_m), connect="finite")
+        self.spikes.setData(np.asarray(found.y_m), np.asarray(found.x_m))
+        self.rejected.setData(np.asarray(found.rejected_y_m), np.asarray(found.rejected_x_m))

@@ -1,0 +1,84 @@
+"""Frame sources the worker can drive: for now the simulated lab.
+
+A source is created inside the worker thread (loading a world reads files)
+and used only there. Hardware sources will implement the same protocol.
+"""
+
+from __future__ import annotations
+
+import logging
+from dataclasses import dataclass
+from typing import Protocol
+
+import numpy as np
+from numpy.typing import NDArray
+
+from app.window.records import SourceInfo
+from core.records import DepthFrame, OdomDelta, Pose2D, frozen_array
+from drivers.sim.lab import FRAME_DT_S, SimLab
+from drivers.sim.world import World, load_world
+
+log = logging.getLogger(__name__)
+
+
+@dataclass(frozen=True, slots=True)
+class SourceTick:
+    frame: DepthFrame
+    odom: OdomDelta
+    truth: Pose2D | None  # start frame
+
+
+class FrameSource(Protocol):
+    frame_dt_s: float
+
+    def info(self) -> SourceInfo: ...
+
+    def tick(self, v_mps: float, omega_radps: float) -> SourceTick: ...
+
+    def stop(self) -> None: ...
+
+    def close(self) -> None: ...
+
+
+class SimSource:
+    """The simulated lab; one `tick` advances simulated time by one camera frame."""
+
+    frame_dt_s = FRAME_DT_S
+
+    def __init__(self, world_name: str = "lab", seed: int = 1) -> None:
+        self._world = load_world(world_name)
+        self._lab = SimLab(self._world, seed)
+        self._seed = seed
+
+    def info(self) -> SourceInfo:
+        return SourceInfo(f"simulated {self._world.name} (seed {self._seed})", True,
+                          self._lab.intrinsics, world_outline(self._world))
+
+    def tick(self, v_mps: float, omega_radps: float) -> SourceTick:
+        tick = self._lab.tick(v_mps, omega_radps)
+        return SourceTick(tick.frame, tick.odom, tick.truth.pose.relative_to(self._world.start))
+
+    def stop(self) -> None:
+        self._lab.link.drive(0.0, 0.0)
+
+    def close(self) -> None:
+        self._lab.close()
+
+
+def world_outline(world: World) -> NDArray[np.float64]:
+    """Wall segments and leg circles in the start frame as one NaN-separated polyline."""
+    inv = world.start.inverse()
+    c, s = np.cos(inv.yaw_rad), np.sin(inv.yaw_rad)
+    rot = np.array([[c, -s], [s, c]])
+
+    def to_start(xy: NDArray[np.float64]) -> NDArray[np.float64]:
+        return xy @ rot.T + [inv.x_m, inv.y_m]  # type: ignore[no-any-return]
+
+    seg = world.segments
+    gap = np.full((len(seg.xy0), 2), np.nan)
+    walls = np.stack([to_start(seg.xy0), to_start(seg.xy1), gap], axis=1).reshape(-1, 2)
+    angles = np.linspace(0.0, 2.0 * np.pi, 13)
+    ring = np.stack([np.cos(angles), np.sin(angles)], axis=1)
+    legs = [to_start(c + r * ring) for c, r in zip(world.circles.center, world.circles.radius_m, strict=True)]
+    parts = [walls] + [np.vstack([leg, [[np.nan, np.nan]]]) for leg in legs]
+    return frozen_array(np.vstack(parts))  # type: ignore[no-any-return]

@@ -1,0 +1,50 @@
+"""The status bar: source, link state, frame rate, SLAM step time, landmarks, last warning."""
+
+from __future__ import annotations
+
+import time
+
+from PySide6.QtWidgets import QLabel, QStatusBar, QWidget
+
+from app.window.records import FrameUpdate, Link
+
+LINK_COLOURS = {Link.RUNNING: "#2e9d4a", Link.CONNECTING: "#c9a100", Link.PAUSED: "#c9a100",
+                Link.ERROR: "#d02020", Link.CLOSED: "#777777"}
+
+
+class StatusBar(QStatusBar):
+    def __init__(self, parent: QWidget | None = None) -> None:
+        super().__init__(parent)
+        self.source = QLabel("no source")
+        self.link = QLabel()
+        self.rate = QLabel("– fps")
+        self.step_time = QLabel("step – ms")
+        self.landmarks = QLabel("0 landmarks")
+        self.command = QLabel("v 0.00 ω 0.00")
+        self.warning = QLabel("")
+        self.warning.setStyleSheet("color: #d08000;")
+        for label in (self.source, self.link, self.rate, self.step_time, self.landmarks, self.command):
+            self.addPermanentWidget(label)
+        self.addWidget(self.warning, 1)
+        self.set_link(Link.CLOSED)
+        self._redraws: list[float] = []
+
+    def set_source(self, name: str) -> None:
+        self.source.setText(f"Source: {name}")
+
+    def set_link(self, state: str) -> None:
+        colour = LINK_COLOURS.get(state, "#777777")
+        self.link.setText(f"Link: {state}")
+        self.link.setStyleSheet(f"color: white; background: {colour}; padding: 0 6px; border-radius: 3px;")
+
+    def set_warning(self, text: str) -> None:
+        self.warning.setText(f"⚠ {time.strftime('%H:%M:%S')} {text}")
+        self.warning.setToolTip(text)
+
+    def show_update(self, update: FrameUpdate, gui_fps: float) -> None:
+        result = update.result
+        self.rate.setText(f"{update.frame_rate_hz:4.1f} fps (view {gui_fps:4.1f})")
+        self.step_time.setText(f"step {result.timings_ms.get('pipeline_ms', float('nan')):5.1f} ms")
+        self.landmarks.setText(f"{len(result.landmarks)} landmarks")
+        v, omega = update.command
+        self.command.setText(f"v {v:+.2f} m/s ω {omega:+.2f} rad/s  t {update.sim_time_s:6.1f} s")

@@ -1,0 +1,184 @@
+"""The SLAM worker: one QObject, moved to its own QThread, that owns the source and the state.
+
+Its QTimer lives in the worker thread, so each tick (source frame, pipeline
+step, signal out) runs there and the GUI thread never waits for it. Commands
+and parameters arrive as queued slot calls between ticks; an exception in a
+tick stops the robot and is reported by signal instead of killing the thread.
+"""
+
+from __future__ import annotations
+
+import logging
+import math
+import time
+from collections.abc import Callable
+
+from PySide6.QtCore import QObject, Qt, QTimer, Signal, Slot
+
+from app.window.records import FrameUpdate, Link
+from app.window.source import FrameSource
+from core.params import SlamParams
+from core.pipeline import SlamState, StepInputs, step
+from core.records import Intrinsics
+from drivers.sim.drive_script import DriveScript
+
+log = logging.getLogger(__name__)
+
+SourceFactory = Callable[[], FrameSource]
+DEADMAN_S = 0.5  # DESIGN: the robot stops when teleop commands stop arriving
+
+
+class SlamWorker(QObject):
+    update_ready = Signal(object)  # FrameUpdate
+    opened = Signal(object)  # SourceInfo
+    link_changed = Signal(str)
+    failed = Signal(str)
+    run_complete = Signal()  # stop_at_s reached
+    finished = Signal()
+
+    def __init__(self, factory: SourceFactory, params: SlamParams, tick_interval_ms: int = 33,
+                 stop_at_s: float | None = None, deadman_s: float = DEADMAN_S) -> None:
+        super().__init__()
+        self._factory = factory
+        self._params = params
+        self._interval_ms = tick_interval_ms
+        self._stop_at_s = stop_at_s
+        self._deadman_s = deadman_s
+        self._source: FrameSource | None = None
+        self._intrinsics: Intrinsics | None = None
+        self._timer: QTimer | None = None
+        self._state = SlamState()
+        self._command = (0.0, 0.0)
+        self._command_time = -math.inf
+        self._estop = False
+        self._autopilot: DriveScript | None = None
+        self._autopilot_t0 = 0.0
+        self._sim_time_s = 0.0
+        self._last_tick_wall = 0.0
+        self._rate_hz = 0.0
+
+    # --- slots, all run in the worker thread -------------------------------------------
+    @Slot()
+    def start(self) -> None:
+        self.link_changed.emit(Link.CONNECTING)
+        try:
+            self._source = self._factory()
+            info = self._source.info()
+            self._intrinsics = info.intrinsics
+            self.opened.emit(info)
+        except Exception as error:  # noqa: BLE001 - any failure to open is reported, not raised
+            log.exception("could not open the source")
+            self._fail(f"could not open the source: {error}")
+            return
+        self._timer = QTimer(self)
+        self._timer.setTimerType(Qt.TimerType.PreciseTimer)
+        self._timer.setInterval(self._interval_ms)
+        self._timer.timeout.connect(self._tick)
+        self._timer.start()
+        self.link_changed.emit(Link.RUNNING)
+
+    @Slot(float, float)
+    def set_command(self, v_mps: float, omega_radps: float) -> None:
+        self._command = (float(v_mps), float(omega_radps))
+        self._command_time = time.monotonic()
+
+    @Slot(object)
+    def set_params(self, params: SlamParams) -> None:
+        self._params = params  # used from the next tick on
+
+    @Slot(bool)
+    def set_estop(self, engaged: bool) -> None:
+        self._estop = engaged
+        if engaged and self._source is not None:
+            self._source.stop()
+
+    @Slot(object)
+    def set_autopilot(self, script: DriveScript | None) -> None:
+        self._autopilot = script
+        self._autopilot_t0 = self._sim_time_s
+
+    @Slot(bool)
+    def set_paused(self, paused: bool) -> None:
+        if self._timer is None:
+            return
+        if paused:
+            self._timer.stop()
+            if self._source is not None:
+                self._source.stop()
+            self.link_changed.emit(Link.PAUSED)
+        else:
+            self._timer.start()
+            self.link_changed.emit(Link.RUNNING)
+
+    @Slot()
+    def stop(self) -> None:
+        """Stop the robot, close the source and end the thread's event loop."""
+        if self._timer is not None:
+            self._timer.stop()
+        if self._source is not None:
+            try:
+                self._source.stop()
+                self._source.close()
+            except Exception:  # noqa: BLE001 - closing must always finish
+                log.exception("error while closing the source")
+            self._source = None
+        self.link_changed.emit(Link.CLOSED)
+        self.finished.emit()
+        thread = self.thread()
+        if thread is not None:
+            thread.quit()
+
+    # --- the loop --------------------------------------------------------------------
+    def effective_command(self) -> tuple[float, float]:
+        if self._estop:
+            return 0.0, 0.0
+        if self._autopilot is not None:
+            return self._autopilot.command_at(self._sim_time_s - self._autopilot_t0)
+        if time.monotonic() - self._command_time > self._deadman_s:
+            return 0.0, 0.0  # dead-man: no fresh teleop command
+        return self._command
+
+    @Slot()
+    def _tick(self) -> None:
+        source, intrinsics = self._source, self._intrinsics
+        if source is None or intrinsics is None:
+            return
+        command = self.effective_command()
+        params = self._params
+        try:
+            tick = source.tick(*command)
+            self._state, result = step(self._state, StepInputs(tick.frame, tick.odom, intrinsics), params)
+        except Exception as error:  # noqa: BLE001 - a failing frame must not kill the app
+            log.exception("worker tick failed")
+            self._fail(f"{type(error).__name__}: {error}")
+            return
+        self._sim_time_s += source.frame_dt_s
+        self._measure_rate()
+        update = FrameUpdate(result, tick.truth, command, params, self._sim_time_s, self._rate_hz)
+        self.update_ready.emit(update)
+        if self._stop_at_s is not None and self._sim_time_s >= self._stop_at_s - 1e-9:
+            if self._timer is not None:
+                self._timer.stop()
+            source.stop()
+            self.run_complete.emit()
+
+    def _measure_rate(self) -> None:
+        now = time.perf_counter()
+        if self._last_tick_wall:
+            dt = now - self._last_tick_wall
+            instant = 1.0 / dt if dt > 0 else 0.0
+            self._rate_hz = instant if self._rate_hz == 0.0 else 0.9 * self._rate_hz + 0.1 * instant
+        self._last_tick_wall = now
+
+    def _fail(self, message: str) -> None:
+        """Stop ticking and command the robot to a halt; the thread stays alive for a clean stop()."""
+        if self._timer is not None:
+            self._timer.stop()
+        self._command = (0.0, 0.0)
+        if self._source is not None:
+            try:
+                self._source.stop()
+            except Exception:  # noqa: BLE001 - the robot may already be gone
+                log.exception("could not stop the robot after an error")
+        self.link_changed.emit(Link.ERROR)
+        self.failed.emit(message)
