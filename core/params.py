@@ -77,6 +77,8 @@ class SpikeParams(Section):
     SECTION: ClassVar[str] = "spikes"
     slope_diff_rad: float = param(1.0, lo=0.05, hi=3.1, step=0.05, unit="rad", label="Spike threshold")
     neighbor_gap_m: float = param(0.08, lo=0.005, hi=0.5, step=0.005, unit="m", label="Neighbour gap")
+    min_protrusion_m: float = param(0.01, lo=0.0, hi=0.5, step=0.005, unit="m", label="Min protrusion")
+    protrusion_per_m2: float = param(0.004, lo=0.0, hi=0.1, step=0.0005, unit="m/m^2", label="Protrusion per m^2")
     min_range_m: float = param(0.8, lo=0.1, hi=10.0, step=0.1, unit="m", label="Min range")
     max_range_m: float = param(4.0, lo=0.5, hi=30.0, step=0.1, unit="m", label="Max range")
 

@@ -26,6 +26,7 @@ from core.params import SlamParams
 from core.records import DepthFrame, Intrinsics, Landmark, OdomDelta, Pose2D, frozen_array
 from core.spikes import Spikes, spikes
 
+
 @dataclass(frozen=True, slots=True)
 class LandmarkMeta:
     landmark_id: int
@@ -177,7 +178,8 @@ def _grow_map(state: SlamState, ranges: NDArray[np.float64], bearings: NDArray[n
             tentative.append(Tentative(float(wx), float(wy), 1, state.frame_index))
     return replace(state, filter=filt, meta=tuple(meta), tentative=tuple(tentative), next_id=next_id)
 
-def _to_world(pose: NDArray[np.float64], ranges: NDArray[np.float64], bearings: NDArray[np.float64]) -> NDArray[np.float64]:
+def _to_world(pose: NDArray[np.float64], ranges: NDArray[np.float64],
+              bearings: NDArray[np.float64]) -> NDArray[np.float64]:
     angle = pose[2] + bearings
     return np.stack([pose[0] + ranges * np.cos(angle), pose[1] + ranges * np.sin(angle)], axis=1)
 

@@ -88,10 +88,7 @@ class OdomDelta:
         which is exact for a differential drive between two encoder reads.
         """
         half = 0.5 * angle_rad
-        if abs(angle_rad) < 1e-9:
-            chord = distance_m
-        else:
-            chord = distance_m * math.sin(half) / half
+        chord = distance_m if abs(angle_rad) < 1e-9 else distance_m * math.sin(half) / half
         return OdomDelta(stamp_s, chord * math.cos(half), chord * math.sin(half), angle_rad)
 
     def as_pose(self) -> Pose2D:
@@ -145,9 +142,9 @@ class DepthFrame:
 
     def to_sdk(self) -> NDArray[np.uint16]:
         """Encode back into the SDK layout (player 0 where unknown)."""
-        packed = (self.depth_mm.astype(np.uint16) << 3)
+        packed = np.left_shift(self.depth_mm.astype(np.uint16), np.uint16(3))
         if self.player_index is not None:
-            packed |= self.player_index.astype(np.uint16) & 7
+            packed |= self.player_index.astype(np.uint16) & np.uint16(7)
         return packed
 
 

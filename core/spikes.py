@@ -4,7 +4,9 @@ For every good pixel:
 - its neighbours are the closest good pixels on each side, bridging bad and
   blanked data (the Kinect loses sharp edges, exactly where spikes are);
 - it must be closer to the robot than both neighbours: only the protruding
-  side of an object counts, never the wall behind it (Fig. 4);
+  side of an object counts, never the wall behind it (Fig. 4). "Closer" means
+  by more than the depth noise (a margin growing with range squared), so a
+  noisy far wall does not sprout spikes;
 - the slope difference between the two sides must exceed a threshold. Slopes
   are the angles at which each neighbour recedes from the pixel's line of
   sight, so a straight wall at any angle gives a difference of 0 (one side
@@ -80,6 +82,10 @@ def spikes(points: SlicePoints, params: SpikeParams) -> Spikes:
     if columns.size < 3:
         return Spikes(np.zeros(0, dtype=np.int64), empty, empty, empty, empty, empty)
     px, py, r = px_all[columns], py_all[columns], r_all[columns]
+    # A median of three along the row removes the single-pixel outliers of the 1/8-pixel
+    # disparity steps (two steps is 7 cm at 3.6 m); a leg is several pixels wide even at 4 m.
+    r_med = _median3(r)
+    px, py, r = px * (r_med / r), py * (r_med / r), r_med
     # The gap is lateral, at the pixel's own range: a bearing offset of gap / r.
     # (Arc length along the slice would count depth noise as distance.)
     phi = np.arctan2(-py, px)  # increases with the column index
@@ -89,7 +95,9 @@ def spikes(points: SlicePoints, params: SpikeParams) -> Spikes:
     has_both = (left >= 0) & (right < phi.size)
     left_c = np.clip(left, 0, phi.size - 1)
     right_c = np.clip(right, 0, phi.size - 1)
-    protruding = has_both & (r < r[left_c]) & (r < r[right_c])
+    # Closer than both neighbours by more than the depth noise, which grows with r^2 on a Kinect.
+    margin = params.min_protrusion_m + params.protrusion_per_m2 * r * r
+    protruding = has_both & (r + margin < r[left_c]) & (r + margin < r[right_c])
     candidates = np.flatnonzero(protruding)
     diff = slope_differences(px, py, candidates, left_c[candidates], right_c[candidates])
     keep = _suppress_neighbours(candidates, r, phi * r, params.neighbor_gap_m)
@@ -101,6 +109,15 @@ def spikes(points: SlicePoints, params: SpikeParams) -> Spikes:
         frozen_array(columns[acc_idx]), frozen_array(px[acc_idx]), frozen_array(py[acc_idx]),
         frozen_array(diff[accepted]), frozen_array(px[rej_idx]), frozen_array(py[rej_idx]),
     )
+
+
+def _median3(values: NDArray[np.float64]) -> NDArray[np.float64]:
+    """Median of each value and its two neighbours (the ends keep their own value)."""
+    if values.size < 3:
+        return values.copy()
+    out = values.copy()
+    out[1:-1] = np.median(np.stack([values[:-2], values[1:-1], values[2:]]), axis=0)
+    return out
 
 
 def _suppress_neighbours(candidates: NDArray[np.int64], r: NDArray[np.float64], s: NDArray[np.float64],

@@ -43,4 +43,5 @@ def test_room_rules_hold(package: str) -> None:
 def test_the_check_catches_a_violation(tmp_path: Path) -> None:
     (tmp_path / "core").mkdir()
     (tmp_path / "core" / "bad.py").write_text("from PySide6.QtCore import QObject\nimport drivers.sim\n")
-    assert sorted(violations("core", tmp_path)) == ["core/bad.py imports PySide6.QtCore", "core/bad.py imports drivers.sim"]
+    expected = ["core/bad.py imports PySide6.QtCore", "core/bad.py imports drivers.sim"]
+    assert sorted(violations("core", tmp_path)) == expected

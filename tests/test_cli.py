@@ -26,7 +26,8 @@ def test_short_sim_writes_every_output(tmp_path: Path, capsys: pytest.CaptureFix
 
 def test_same_seed_same_result(tmp_path: Path) -> None:
     for name in ("a", "b"):
-        assert main(["sim", "--drive", "square", "--seconds", "2", "--seed", "5", "--quiet", "--out", str(tmp_path / name)]) == 0
+        argv = ["sim", "--drive", "square", "--seconds", "2", "--seed", "5", "--quiet", "--out", str(tmp_path / name)]
+        assert main(argv) == 0
     assert (tmp_path / "a" / "trajectory_est.tum").read_text() == (tmp_path / "b" / "trajectory_est.tum").read_text()
 
 

@@ -173,10 +173,11 @@ class SimKinect:
         np.rint(steps, out=steps)
         with np.errstate(divide="ignore"):
             np.divide(np.float32(1000.0 * self._fb / DISPARITY_STEP_PX), steps, out=steps)  # now millimetres
-        valid = (steps >= np.float32(1000.0 * self.model.min_range_m)) & (steps <= np.float32(1000.0 * self.model.max_range_m))
+        lo_mm, hi_mm = np.float32(1000.0 * self.model.min_range_m), np.float32(1000.0 * self.model.max_range_m)
+        valid = (steps >= lo_mm) & (steps <= hi_mm)
         valid &= label < LABEL_GLASS
         mm = np.where(valid, steps, np.float32(0.0))
-        packed = np.rint(mm, out=mm).astype(np.uint16) << 3
+        packed = np.left_shift(np.rint(mm, out=mm).astype(np.uint16), np.uint16(3))
         people = valid & (label >= 1)
         packed[people] |= label[people].astype(np.uint16)
         return packed

@@ -118,8 +118,9 @@ class SimRobotBody:
         probe = ROBOT_RADIUS_M * 0.7
         lx, ly = self.pose.x_m + c * 0.05 - s * probe, self.pose.y_m + s * 0.05 + c * probe
         rx, ry = self.pose.x_m + c * 0.05 + s * probe, self.pose.y_m + s * 0.05 - c * probe
-        hit_left = self.world.collides(lx + (candidate.x_m - self.pose.x_m), ly + (candidate.y_m - self.pose.y_m), 0.12)
-        hit_right = self.world.collides(rx + (candidate.x_m - self.pose.x_m), ry + (candidate.y_m - self.pose.y_m), 0.12)
+        shift_x, shift_y = candidate.x_m - self.pose.x_m, candidate.y_m - self.pose.y_m
+        hit_left = self.world.collides(lx + shift_x, ly + shift_y, 0.12)
+        hit_right = self.world.collides(rx + shift_x, ry + shift_y, 0.12)
         if hit_left and not hit_right:
             return 1
         if hit_right and not hit_left:

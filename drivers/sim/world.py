@@ -120,7 +120,8 @@ class World:
         return tuple(person.position_at(t_s) for person in self.people)
 
 
-def _point_segment_distance(p: NDArray[np.float64], a: NDArray[np.float64], b: NDArray[np.float64]) -> NDArray[np.float64]:
+def _point_segment_distance(p: NDArray[np.float64], a: NDArray[np.float64],
+                            b: NDArray[np.float64]) -> NDArray[np.float64]:
     ab = b - a
     length2 = np.maximum(np.einsum("ij,ij->i", ab, ab), 1e-12)
     t = np.clip(np.einsum("ij,ij->i", p - a, ab) / length2, 0.0, 1.0)
@@ -208,8 +209,8 @@ def compile_world(tree: dict[str, Any], source: str = "<world>") -> World:
         _furniture(b, item, f"desk[{i}]", default_size=(1.2, 0.6), default_height=0.75, leg_r=0.025)
     for i, item in enumerate(_items(b, tree, "box")):
         key = f"box[{i}]"
-        size = _pair(b, item, "size_m", key)
-        b.rectangle(_xy(b, item, "center", key), size, math.radians(_num(b, item, "yaw_deg", key, 0.0)),
+        footprint = _pair(b, item, "size_m", key)
+        b.rectangle(_xy(b, item, "center", key), footprint, math.radians(_num(b, item, "yaw_deg", key, 0.0)),
                     (0.0, _positive(b, item, "height_m", key)))
     people = tuple(_person(b, item, f"person[{i}]") for i, item in enumerate(_items(b, tree, "person")))
     cliffs = tuple(_cliff(b, item, f"cliff[{i}]") for i, item in enumerate(_items(b, tree, "cliff")))
@@ -278,7 +279,7 @@ def _table(b: _Builder, tree: dict[str, Any], key: str) -> dict[str, Any]:
 def _items(b: _Builder, tree: dict[str, Any], key: str) -> list[dict[str, Any]]:
     value = tree.get(key, [])
     if not isinstance(value, list) or not all(isinstance(v, dict) for v in value):
-        raise b.fail(key, "expected an array of tables ([[%s]])" % key)
+        raise b.fail(key, f"expected an array of tables ([[{key}]])")
     return value
 
 
@@ -317,4 +318,10 @@ def _points(b: _Builder, item: dict[str, Any], name: str, key: str) -> list[tupl
     value = item.get(name)
     if not isinstance(value, list) or len(value) < 2:
         raise b.fail(f"{key}.{name}", "expected a list of at least two [x, y] points")
-    return [_pair(b, {"p": p}, "p", f"{key}.{name}[{j}]") for j, p in enumerate(value)]
+    points = []
+    for j, p in enumerate(value):
+        if (not isinstance(p, list | tuple) or len(p) != 2
+                or not all(isinstance(v, int | float) and math.isfinite(v) for v in p)):
+            raise b.fail(f"{key}.{name}[{j}]", f"expected [x, y] in metres, got {p!r}")
+        points.append((float(p[0]), float(p[1])))
+    return points

@@ -52,7 +52,7 @@ def test_observation_jacobians_match_finite_differences(pose: np.ndarray) -> Non
 
     H_pose, H_landmark = ekf.observation_jacobians(pose, landmark)
     np.testing.assert_allclose(H_pose, numeric_jacobian(h_pose, pose), atol=1e-6)
-    np.testing.assert_allclose(H_landmark, numeric_jacobian(lambda l: ekf.observe(pose, l), landmark), atol=1e-6)
+    np.testing.assert_allclose(H_landmark, numeric_jacobian(lambda lm: ekf.observe(pose, lm), landmark), atol=1e-6)
 
 
 @pytest.mark.parametrize("pose", POSES)
@@ -66,8 +66,8 @@ def test_inverse_observation_jacobians_match_finite_differences(pose: np.ndarray
 
 def test_inverse_observation_inverts_observe() -> None:
     pose = POSES[1]
-    l = ekf.inverse_observation(pose, 2.5, 0.7)
-    np.testing.assert_allclose(ekf.observe(pose, l), [2.5, 0.7], atol=1e-12)
+    landmark = ekf.inverse_observation(pose, 2.5, 0.7)
+    np.testing.assert_allclose(ekf.observe(pose, landmark), [2.5, 0.7], atol=1e-12)
 
 
 def test_predict_propagates_cross_covariance() -> None:

@@ -19,15 +19,18 @@ def test_shipped_worlds_load() -> None:
     assert corridor.segments.xy1[:, 0].max() == pytest.approx(13.5, abs=0.5)
 
 
+BASE = {"start": {"x_m": 0, "y_m": 0}, "wall": [{"points": [[0, 0], [1, 0]]}]}
+
+
 @pytest.mark.parametrize(("tree", "message"), [
     ({"start": {"x_m": 0, "y_m": 0}}, "a world needs at least one wall"),
     ({"wall": [{"points": [[0, 0], [1, 0]]}]}, "start: missing table"),
-    ({"start": {"x_m": 0, "y_m": 0}, "wall": [{"points": [[0, 0], [1, 0]]}], "pillar": [{"center": [1, 1], "size_m": -1}]},
+    ({**BASE, "pillar": [{"center": [1, 1], "size_m": -1}]},
      r"pillar\[0\].size_m: expected a positive number"),
     ({"start": {"x_m": 0, "y_m": 0}, "wall": [{"points": [[0, 0]]}]}, r"wall\[0\].points"),
-    ({"start": {"x_m": 0, "y_m": 0}, "wall": [{"points": [[0, 0], [1, 0]]}], "person": [{"player": 9, "path": [[0, 0], [1, 1]]}]},
+    ({**BASE, "person": [{"player": 9, "path": [[0, 0], [1, 1]]}]},
      r"person\[0\].player"),
-    ({"start": {"x_m": 0, "y_m": 0}, "wall": [{"points": [[0, 0], [1, 0]]}], "sofa": []}, "sofa: unknown key"),
+    ({**BASE, "sofa": []}, "sofa: unknown key"),
 ])
 def test_bad_world_names_the_key(tree: dict, message: str) -> None:
     with pytest.raises(WorldError, match=message):
