@@ -1,8 +1,9 @@
 """The live depth image: colour-mapped depth, blanked pixels in their own colours, the slice row.
 
 Humans are magenta and bad or reflective data (no reading) a flat grey, both
-far from any colour of the depth map, as in seed 000 Fig. 5. One RGBA image is
-composed per redraw and pushed with setImage(autoLevels=False).
+far from any colour of the depth map, as in seed 000 Fig. 5. The image is
+shown as an 8-bit indexed image through a 256-entry palette, pushed with
+setImage(autoLevels=False); the mask toggles only change the palette.
 """
 
 from __future__ import annotations
@@ -18,6 +19,8 @@ DEPTH_RANGE_M = (0.5, 4.5)
 HUMAN_RGBA = (255, 0, 255, 255)
 BAD_RGBA = (120, 120, 120, 255)
 HIDDEN_RGBA = (0, 0, 0, 255)
+HUMAN_INDEX, BAD_INDEX = 254, 255  # reserved palette entries; 0-253 are depth
+STRIDE = 2  # draw every second pixel: the dock is smaller than 640 px and it quarters the cost
 
 
 def depth_colormap() -> pg.ColorMap:
@@ -27,26 +30,30 @@ def depth_colormap() -> pg.ColorMap:
     return cmap
 
 
-def depth_lut() -> NDArray[np.uint8]:
-    lut = depth_colormap().getLookupTable(nPts=256, alpha=True)
-    return np.asarray(lut, dtype=np.uint8)
+def palette(show_human: bool, show_bad: bool) -> NDArray[np.uint8]:
+    """256 RGBA entries: the depth colours, then the human and bad-data colours (or black when hidden)."""
+    lut = np.empty((256, 4), dtype=np.uint8)
+    lut[:HUMAN_INDEX] = depth_colormap().getLookupTable(nPts=HUMAN_INDEX, alpha=True)
+    lut[HUMAN_INDEX] = HUMAN_RGBA if show_human else HIDDEN_RGBA
+    lut[BAD_INDEX] = BAD_RGBA if show_bad else HIDDEN_RGBA
+    return lut
 
 
-def compose(blanked: Blanked, lut: NDArray[np.uint8], show_human: bool, show_bad: bool,
+def indexed(blanked: Blanked, stride: int = STRIDE,
             depth_range_m: tuple[float, float] = DEPTH_RANGE_M) -> NDArray[np.uint8]:
-    """An (h, w, 4) RGBA picture of a blanked depth image."""
+    """Palette indices of a blanked depth image; drawn as an 8-bit indexed image (fast in Qt)."""
     lo, hi = depth_range_m
-    scaled = (np.nan_to_num(blanked.depth_m, nan=lo) - lo) * (255.0 / (hi - lo))
-    rgba = lut[np.clip(scaled, 0, 255).astype(np.uint8)]
-    rgba[blanked.human] = HUMAN_RGBA if show_human else HIDDEN_RGBA
-    rgba[blanked.bad] = BAD_RGBA if show_bad else HIDDEN_RGBA
-    return rgba  # type: ignore[no-any-return]
+    depth = blanked.depth_m[::stride, ::stride]
+    scaled = (depth - np.float32(lo)) * np.float32((HUMAN_INDEX - 1) / (hi - lo))
+    index = np.clip(np.nan_to_num(scaled, nan=0.0), 0, HUMAN_INDEX - 1).astype(np.uint8)
+    index[blanked.human[::stride, ::stride]] = HUMAN_INDEX
+    index[blanked.bad[::stride, ::stride]] = BAD_INDEX
+    return index  # type: ignore[no-any-return]
 
 
 class DepthView(QWidget):
     def __init__(self, parent: QWidget | None = None) -> None:
         super().__init__(parent)
-        self._lut = depth_lut()
         self.plot = pg.PlotWidget()
         self.plot.setMenuEnabled(False)
         view = self.plot.getPlotItem()
@@ -66,6 +73,9 @@ class DepthView(QWidget):
         self.show_slice = QCheckBox("Slice row (red)")
         for box in (self.show_human, self.show_bad, self.show_slice):
             box.setChecked(True)
+        self.show_human.toggled.connect(self._update_palette)
+        self.show_bad.toggled.connect(self._update_palette)
+        self._update_palette()
         self.show_slice.toggled.connect(self.slice_line.setVisible)
         self.counts = QLabel("")
         self._build_layout()
@@ -82,11 +92,17 @@ class DepthView(QWidget):
         layout.addWidget(self.plot, 1)
         layout.addWidget(self.counts)
 
+    def _update_palette(self) -> None:
+        self.image.setLookupTable(palette(self.show_human.isChecked(), self.show_bad.isChecked()))
+        self.image.setLevels((0, 255))
+
     def draw(self, blanked: Blanked, slice_row: int) -> None:
-        rgba = compose(blanked, self._lut, self.show_human.isChecked(), self.show_bad.isChecked())
-        self.image.setImage(rgba, autoLevels=False)
-        if rgba.shape != self._shape:  # first frame or a new camera: frame the whole image once
-            self._shape = rgba.shape
+        index = indexed(blanked)
+        self.image.setImage(index, autoLevels=False, levels=(0, 255))
+        if blanked.depth_m.shape != self._shape:  # first frame or a new camera: frame it once
+            self._shape = blanked.depth_m.shape
+            height, width = self._shape
+            self.image.setRect(0, 0, width, height)  # image coordinates stay full-resolution pixels
             self.plot.getPlotItem().getViewBox().autoRange(padding=0.0)
         self.slice_line.setValue(slice_row)
         total = blanked.human.size

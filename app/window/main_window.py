@@ -38,7 +38,9 @@ from core.params import SlamParams
 from drivers.sim.drive_script import load_drive
 
 log = logging.getLogger(__name__)
-REDRAW_MS = 33  # about 30 Hz, independent of the source's rate
+# About 30 Hz, independent of the source; a hair faster than 30 fps frames so the two clocks
+# do not beat (a 33 ms timer against 33 ms frames skips a frame now and then).
+REDRAW_MS = 30
 SourceChooser = Callable[[ConnectChoice], SourceFactory | None]
 
 
@@ -157,6 +159,7 @@ class MainWindow(QMainWindow):
 
     def _on_opened(self, info: SourceInfo) -> None:
         self.model.reset(info)
+        self.map.clear()
         self.status.set_source(info.name)
         self.map.set_outline(info.outline_xy_m)
         self.slice_plot.set_field_of_view(info.intrinsics)

@@ -45,31 +45,36 @@ class MapView(QWidget):
         item.setYRange(-1.5, 3.5)
 
     def _make_layers(self, item: pg.PlotItem) -> None:
+        # Plain curve and scatter items (not PlotDataItem): less work per setData at 30 Hz.
         def curve(color: tuple[int, ...], width: float = 1.0, style: object = None, name: str | None = None,
-                  z: float = 0.0) -> pg.PlotDataItem:
+                  z: float = 0.0) -> pg.PlotCurveItem:
             pen = pg.mkPen(color, width=width) if style is None else pg.mkPen(color, width=width, style=style)
-            c = item.plot(pen=pen, connect="finite", name=name)
+            c = pg.PlotCurveItem(pen=pen, connect="finite", name=name)
             c.setZValue(z)
+            item.addItem(c)
             return c
+
+        def dots(symbol: str, size: float, brush: object, pen: object, name: str, z: float) -> pg.ScatterPlotItem:
+            d = pg.ScatterPlotItem(symbol=symbol, size=size, brush=brush, pen=pen, name=name)
+            d.setZValue(z)
+            item.addItem(d)
+            return d
 
         self.walls = curve((110, 110, 110), 1.0, name="walls (truth)", z=-10)
         # A wide translucent underlay, so the SLAM line on top of it stays visible.
         self.truth = curve((60, 220, 90, 140), 5.0, name="ground truth", z=1)
         self.odom = curve((255, 170, 40), 1.5, DASH, name="dead reckoning", z=2)
         self.slam = curve((80, 170, 255), 2.0, name="SLAM", z=3)
-        self.gates = curve((255, 255, 120, 90), 1.0, DOT, z=4)
-        self.links = curve((255, 255, 120, 200), 1.0, z=5)
-        self.rings = curve((255, 90, 90, 170), 1.0, z=6)
+        self.gates = curve((255, 255, 120, 110), 1.0, DOT, name="association radius", z=4)
+        self.links = curve((255, 255, 120, 220), 1.0, z=5)
+        self.rings = curve((255, 90, 90, 150), 1.0, name="re-detections", z=6)
         self.lm_ellipses = curve((255, 140, 220), 1.0, name="2σ ellipses", z=7)
-        self.landmarks = item.plot(pen=None, symbol="o", symbolSize=6, symbolBrush=(255, 40, 40),
-                                   symbolPen=None, name="landmarks")
-        self.landmarks.setZValue(8)
-        self.observations = item.plot(pen=None, symbol="x", symbolSize=8, symbolPen=pg.mkPen((255, 255, 120)),
-                                      name="observations")
-        self.observations.setZValue(9)
+        self.landmarks = dots("o", 6, pg.mkBrush(255, 40, 40), None, "landmarks", 8)
+        self.observations = dots("x", 8, pg.mkBrush(255, 255, 120), pg.mkPen(255, 255, 120), "observations", 9)
         self.truth_robot = curve((60, 220, 90), 1.5, z=10)
         self.robot_ellipse = curve((80, 170, 255), 1.5, DASH, z=11)
         self.robot = curve((255, 255, 255), 2.5, name="robot", z=12)
+        self._drawn_lengths: dict[int, int] = {}
 
     def _build_layout(self) -> None:
         bar = QHBoxLayout()
@@ -84,6 +89,10 @@ class MapView(QWidget):
     def _apply_truth_visibility(self, visible: bool) -> None:
         for layer in (self.walls, self.truth, self.truth_robot):
             layer.setVisible(visible)
+
+    def clear(self) -> None:
+        """Forget what was drawn (a new session starts)."""
+        self._drawn_lengths.clear()
 
     def set_outline(self, outline_xy: np.ndarray | None) -> None:
         if outline_xy is None:
@@ -103,8 +112,10 @@ class MapView(QWidget):
             return
         layers = ((self.slam, model.slam), (self.odom, model.odom), (self.truth, model.truth))
         for layer, trajectory in layers:
-            xy = trajectory.xy
-            layer.setData(xy[:, 0], xy[:, 1])
+            if self._drawn_lengths.get(id(layer)) != len(trajectory):  # decimated: often unchanged
+                self._drawn_lengths[id(layer)] = len(trajectory)
+                xy = trajectory.xy
+                layer.setData(xy[:, 0], xy[:, 1])
         self._draw_landmarks(update)
         self._draw_robot(update)
         if self.follow.isChecked():
@@ -113,12 +124,12 @@ class MapView(QWidget):
     def _draw_landmarks(self, update: FrameUpdate) -> None:
         result = update.result
         lms = result.landmarks
-        self.landmarks.setData([lm.x_m for lm in lms], [lm.y_m for lm in lms])
+        self.landmarks.setData(x=[lm.x_m for lm in lms], y=[lm.y_m for lm in lms])
         self.rings.setData(*geometry.landmark_rings(lms), connect="finite")
         self.lm_ellipses.setData(*geometry.landmark_ellipses(lms), connect="finite")
         obs = result.observations
         obs_xy = np.array([(o.x_m, o.y_m) for o in obs]).reshape(-1, 2)
-        self.observations.setData(obs_xy[:, 0], obs_xy[:, 1])
+        self.observations.setData(x=obs_xy[:, 0], y=obs_xy[:, 1])
         self.gates.setData(*geometry.circles(obs_xy, np.array([o.radius_m for o in obs])), connect="finite")
         where = {lm.landmark_id: (lm.x_m, lm.y_m) for lm in lms}
         matched = [(o.x_m, o.y_m, *where[o.landmark_id]) for o in obs if o.landmark_id in where]

@@ -30,13 +30,15 @@ class SlicePlot(QWidget):
         item.setLabel("bottom", "y, left (m)")
         item.setLabel("left", "x, forward (m)")
         item.addLegend(offset=(5, 5), labelTextSize="8pt")
-        self.fov = item.plot(pen=pg.mkPen((150, 150, 150), width=1, style=pg.QtCore.Qt.PenStyle.DashLine))
-        self.robot = item.plot(pen=pg.mkPen((230, 230, 230), width=2), connect="finite")
-        self.points = item.plot(pen=pg.mkPen((90, 170, 255), width=1.5), connect="finite", name="slice")
-        self.rejected = item.plot(pen=None, symbol="o", symbolSize=7, symbolPen=pg.mkPen((255, 90, 90, 110)),
-                                  symbolBrush=None, name="rejected")
-        self.spikes = item.plot(pen=None, symbol="o", symbolSize=10, symbolPen=pg.mkPen("w"),
-                                symbolBrush=(255, 30, 30), name="spikes")
+        dash = pg.QtCore.Qt.PenStyle.DashLine
+        self.fov = pg.PlotCurveItem(pen=pg.mkPen((150, 150, 150), width=1, style=dash), name="field of view")
+        self.robot = pg.PlotCurveItem(pen=pg.mkPen((230, 230, 230), width=2), connect="finite")
+        self.points = pg.PlotCurveItem(pen=pg.mkPen((90, 170, 255), width=1.5), connect="finite", name="slice")
+        self.rejected = pg.ScatterPlotItem(size=8, pen=pg.mkPen((255, 120, 120, 120)), brush=None,
+                                           name="rejected candidates")
+        self.spikes = pg.ScatterPlotItem(size=11, pen=pg.mkPen("w"), brush=pg.mkBrush(255, 30, 30), name="spikes")
+        for layer in (self.fov, self.robot, self.points, self.rejected, self.spikes):
+            item.addItem(layer)
         rx, ry = geometry.robot_marker(Pose2D(0.0, 0.0, 0.0), 0.3)
         self.robot.setData(ry, rx)  # plotted as (y, x): forward is up
         item.setXRange(-2.5, 2.5)
@@ -59,5 +61,5 @@ class SlicePlot(QWidget):
 
     def draw(self, sliced: SlicePoints, found: Spikes) -> None:
         self.points.setData(np.asarray(sliced.y_m), np.asarray(sliced.x_m), connect="finite")
-        self.spikes.setData(np.asarray(found.y_m), np.asarray(found.x_m))
-        self.rejected.setData(np.asarray(found.rejected_y_m), np.asarray(found.rejected_x_m))
+        self.spikes.setData(x=np.asarray(found.y_m), y=np.asarray(found.x_m))
+        self.rejected.setData(x=np.asarray(found.rejected_y_m), y=np.asarray(found.rejected_x_m))

@@ -23,6 +23,9 @@ class StatusBar(QStatusBar):
         self.command = QLabel("v 0.00 ω 0.00")
         self.warning = QLabel("")
         self.warning.setStyleSheet("color: #d08000;")
+        widths = ((self.rate, 190), (self.step_time, 100), (self.landmarks, 110), (self.command, 300))
+        for label, width in widths:
+            label.setMinimumWidth(width)  # fixed room: changing text must not relayout the bar 30 times a second
         for label in (self.source, self.link, self.rate, self.step_time, self.landmarks, self.command):
             self.addPermanentWidget(label)
         self.addWidget(self.warning, 1)
