@@ -18,6 +18,10 @@ COMMANDS: dict[str, tuple[str, str]] = {
     "bench": ("app.commands.bench", "per-stage timings (median ms) as one JSON object"),
     "sim-robot": ("app.commands.sim_robot", "serve a simulated Create on a serial URL"),
     "drive": ("app.commands.drive", "drive a robot a set distance or angle and print its odometry"),
+    "replay": ("app.commands.replay", "headless run over a recorded session (.mcap)"),
+    "info": ("app.commands.info", "duration, topics, message counts and parameters of a session"),
+    "log": ("app.commands.log", "headless run over a public dataset log (CARMEN, Mines, MRCLAM, ...)"),
+    "relations": ("app.commands.relations", "score a TUM trajectory against ground-truth relations"),
 }
 WINDOW_MODULE = "app.commands.window"
 

@@ -4,8 +4,7 @@ from __future__ import annotations
 
 import logging
 import math
-import time
-from collections.abc import Callable
+from collections.abc import Callable, Iterable, Iterator
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -14,11 +13,12 @@ import numpy as np
 
 from core import metrics
 from core.params import SlamParams
-from core.pipeline import SlamState, StepInputs, StepResult, step
-from core.records import Pose2D
+from core.pipeline import SlamState, StepInputs, StepResult, landmarks_of, step
+from core.records import DepthFrame, Intrinsics, Landmark, OdomDelta, Pose2D
 from drivers import export
 from drivers.sim.drive_script import DriveScript
-from drivers.sim.lab import FRAME_DT_S, SimLab
+from drivers.sim.kinect import KinectModel
+from drivers.sim.lab import FRAME_DT_S, SimLab, SimTick
 
 log = logging.getLogger(__name__)
 BACKENDS = ("ekf-spikes",)
@@ -37,9 +37,10 @@ class RunRecord:
     redetected: int = 0
     timings: dict[str, list[float]] = field(default_factory=dict)
 
-    def add(self, result: StepResult, truth: Pose2D, visible: int) -> None:
+    def add(self, result: StepResult, truth: Pose2D | None, visible: int) -> None:
         self.stamps_s.append(result.stamp_s)
-        self.truth.append(truth)
+        if truth is not None:
+            self.truth.append(truth)
         self.estimate.append(result.pose)
         self.odometry.append(result.odom_pose)
         self.covariances.append(np.asarray(result.pose_cov))
@@ -60,70 +61,101 @@ def visible_landmarks(result: StepResult, hfov_deg: float, min_m: float, max_m: 
     return int(np.sum((r >= min_m) & (r <= max_m) & (b <= math.radians(hfov_deg / 2.0) * 0.9)))
 
 
-def run_sim(lab: SimLab, script: DriveScript, seconds: float, params: SlamParams,
-            progress: Callable[[int, int], None] | None = None) -> tuple[RunRecord, SlamState]:
-    frames = int(round(seconds / FRAME_DT_S))
+@dataclass(frozen=True, slots=True)
+class FrameInput:
+    """One frame of any source (simulator, replay): what the pipeline needs, and the truth if known."""
+
+    frame: DepthFrame
+    odom: OdomDelta
+    intrinsics: Intrinsics
+    truth: Pose2D | None = None
+
+
+def run_stream(inputs: Iterable[FrameInput], params: SlamParams, total: int | None = None,
+               progress: Callable[[int, int], None] | None = None,
+               camera: KinectModel | None = None) -> tuple[RunRecord, SlamState]:
+    """Run the pipeline over frames from any source; the same loop serves live, simulated and replayed data."""
+    camera = camera or KinectModel()
     state = SlamState()
     record = RunRecord()
-    model = lab.kinect.model
-    for index in range(frames):
-        v, omega = script.command_at(index * FRAME_DT_S)
-        tick = lab.tick(v, omega)
-        state, result = step(state, StepInputs(tick.frame, tick.odom, lab.intrinsics), params)
-        record.add(result, tick.truth.pose, visible_landmarks(result, model.hfov_deg, model.min_range_m,
-                                                              model.max_range_m))
+    for index, item in enumerate(inputs):
+        state, result = step(state, StepInputs(item.frame, item.odom, item.intrinsics), params)
+        visible = visible_landmarks(result, camera.hfov_deg, camera.min_range_m, camera.max_range_m)
+        record.add(result, item.truth, visible)
         if progress is not None:
-            progress(index + 1, frames)
+            progress(index + 1, total or index + 1)
     return record, state
 
 
-def summarise(record: RunRecord, state: SlamState, spike_truth_xy: np.ndarray, start: Pose2D,
-              wall_s: float, extra: dict[str, Any]) -> dict[str, Any]:
-    truth = metrics.to_start_frame(record.truth)
-    # The estimate's frame is the robot's start pose; compare with truth in its own start frame,
-    # with the sample before any motion as the common origin.
+def sim_frames(lab: SimLab, script: DriveScript, seconds: float,
+               on_tick: Callable[[SimTick, float, float], None] | None = None) -> Iterator[FrameInput]:
+    """Drive the lab by a script and yield its frames; `on_tick(tick, v, omega)` sees each (e.g. a recorder)."""
+    for index in range(int(round(seconds / FRAME_DT_S))):
+        v, omega = script.command_at(index * FRAME_DT_S)
+        tick = lab.tick(v, omega)
+        if on_tick is not None:
+            on_tick(tick, v, omega)
+        yield FrameInput(tick.frame, tick.odom, lab.intrinsics, tick.truth.pose)
+
+
+def run_sim(lab: SimLab, script: DriveScript, seconds: float, params: SlamParams,
+            progress: Callable[[int, int], None] | None = None,
+            on_tick: Callable[[SimTick, float, float], None] | None = None) -> tuple[RunRecord, SlamState]:
+    frames = int(round(seconds / FRAME_DT_S))
+    return run_stream(sim_frames(lab, script, seconds, on_tick), params, frames, progress, lab.kinect.model)
+
+
+def summarise(record: RunRecord, state: SlamState, wall_s: float, extra: dict[str, Any],
+              spike_truth_xy: np.ndarray | None = None) -> dict[str, Any]:
+    """metrics.json: accuracy against the truth where the source has one, NaN where it does not."""
     est = metrics.as_array(record.estimate)
     odo = metrics.as_array(record.odometry)
-    cov = np.array(record.covariances)
-    nees = metrics.nees(est, truth, cov) if len(est) else np.zeros(0)
-    first = record.truth[0] if record.truth else start
-    truth_lm = np.array([Pose2D(x, y, 0.0).relative_to(first) for x, y in spike_truth_xy])
-    truth_lm_xy = np.array([[p.x_m, p.y_m] for p in truth_lm]).reshape(-1, 2)
-    est_lm = np.array([[lm.x_m, lm.y_m] for lm in _landmarks(state)]).reshape(-1, 2)
-    lm_err = metrics.landmark_errors_m(est_lm, truth_lm_xy)
+    landmarks = landmarks_of(state)
     out: dict[str, Any] = {
         "frames": len(record.stamps_s),
         "wall_s": round(wall_s, 3),
-        "ate_rmse_m": {"odom": metrics.ate_rmse_m(odo, truth), "slam": metrics.ate_rmse_m(est, truth)},
-        "heading_err_pct": {"odom": metrics.heading_err_pct(odo, truth), "slam": metrics.heading_err_pct(est, truth)},
-        "landmarks": len(est_lm),
-        "nees_mean": float(np.mean(nees)) if nees.size else math.nan,
+        "landmarks": len(landmarks),
         "redetection_rate": record.redetected / record.expected_visible if record.expected_visible else math.nan,
-        "landmark_err_median_m": float(np.median(lm_err)) if lm_err.size else math.nan,
-        "final_yaw_err_deg": math.degrees(float(est[-1, 2] - truth[-1, 2])) if len(est) else math.nan,
         "median_ms": {name: float(np.median(v)) for name, v in sorted(record.timings.items())},
     }
+    out.update(_truth_metrics(record, est, odo, landmarks, spike_truth_xy))
     out.update(extra)
     return out
 
 
-def _landmarks(state: SlamState) -> list[Any]:
-    from core.pipeline import landmarks_of
-
-    return list(landmarks_of(state))
+def _truth_metrics(record: RunRecord, est: np.ndarray, odo: np.ndarray, landmarks: tuple[Landmark, ...],
+                   spike_truth_xy: np.ndarray | None) -> dict[str, Any]:
+    nan_pair = {"odom": math.nan, "slam": math.nan}
+    if len(record.truth) != len(est) or not record.truth:
+        return {"ate_rmse_m": nan_pair, "heading_err_pct": dict(nan_pair), "nees_mean": math.nan,
+                "landmark_err_median_m": math.nan, "final_yaw_err_deg": math.nan}
+    # The estimate's frame is the robot's first pose; the truth is re-expressed in its own first pose.
+    truth = metrics.to_start_frame(record.truth)
+    nees = metrics.nees(est, truth, np.array(record.covariances))
+    lm_err = np.zeros(0)
+    if spike_truth_xy is not None and landmarks:
+        first = record.truth[0]
+        rel = [Pose2D(x, y, 0.0).relative_to(first) for x, y in spike_truth_xy]
+        truth_xy = np.array([[p.x_m, p.y_m] for p in rel]).reshape(-1, 2)
+        lm_err = metrics.landmark_errors_m(np.array([[lm.x_m, lm.y_m] for lm in landmarks]), truth_xy)
+    return {
+        "ate_rmse_m": {"odom": metrics.ate_rmse_m(odo, truth), "slam": metrics.ate_rmse_m(est, truth)},
+        "heading_err_pct": {"odom": metrics.heading_err_pct(odo, truth), "slam": metrics.heading_err_pct(est, truth)},
+        "nees_mean": float(np.mean(nees)),
+        "landmark_err_median_m": float(np.median(lm_err)) if lm_err.size else math.nan,
+        "final_yaw_err_deg": math.degrees(float(est[-1, 2] - truth[-1, 2])),
+    }
 
 
 def write_outputs(out_dir: Path, record: RunRecord, state: SlamState, summary: dict[str, Any]) -> None:
     out_dir.mkdir(parents=True, exist_ok=True)
     export.write_tum(out_dir / "trajectory_est.tum", record.stamps_s, record.estimate)
     export.write_tum(out_dir / "trajectory_odom.tum", record.stamps_s, record.odometry)
-    first = record.truth[0] if record.truth else Pose2D(0, 0, 0)
-    export.write_tum(out_dir / "trajectory_truth.tum", record.stamps_s, [p.relative_to(first) for p in record.truth])
-    export.write_landmarks_csv(out_dir / "landmarks.csv", _landmarks(state))
+    if record.truth and len(record.truth) == len(record.stamps_s):
+        first = record.truth[0]
+        export.write_tum(out_dir / "trajectory_truth.tum", record.stamps_s,
+                         [p.relative_to(first) for p in record.truth])
+    export.write_landmarks_csv(out_dir / "landmarks.csv", landmarks_of(state))
     export.write_metrics(out_dir / "metrics.json", summary)
 
 
-def timed(fn: Callable[[], Any]) -> tuple[Any, float]:
-    start = time.perf_counter()
-    value = fn()
-    return value, time.perf_counter() - start

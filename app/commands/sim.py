@@ -55,11 +55,11 @@ def run(args: argparse.Namespace) -> int:
     finally:
         lab.close()
     wall = time.perf_counter() - start
-    summary = summarise(record, state, world.spike_truth_xy_m, world.start, wall, {
+    summary = summarise(record, state, wall, {
         "world": world.name, "drive": script.name, "seed": args.seed, "backend": args.backend,
         "seconds": seconds, "path_length_m": round(script.path_length_m, 3),
         "link": "direct" if args.direct else "serial",
-    })
+    }, world.spike_truth_xy_m)
     write_outputs(args.out, record, state, summary)
     if progress is not None:
         print(file=sys.stderr)
