@@ -21,7 +21,7 @@ HEARTBEAT_MS = 10
 def run(measure_s: float = MEASURE_S) -> dict[str, float]:
     if not (os.environ.get("DISPLAY") or os.environ.get("WAYLAND_DISPLAY")):
         os.environ.setdefault("QT_QPA_PLATFORM", "offscreen")
-    from PySide6.QtCore import QEventLoop, QSettings, Qt, QTimer
+    from PySide6.QtCore import QSettings, Qt, QTimer
     from PySide6.QtWidgets import QApplication
 
     from app.window.connect_dialog import ConnectChoice
@@ -48,11 +48,11 @@ def run(measure_s: float = MEASURE_S) -> dict[str, float]:
         heartbeat.setTimerType(Qt.TimerType.PreciseTimer)
         heartbeat.setInterval(HEARTBEAT_MS)
         heartbeat.timeout.connect(beat)
-        _spin(QEventLoop, QTimer, WARMUP_S)
+        _spin(WARMUP_S)
         heartbeat.start()
         last[0] = time.perf_counter()
         redraws0, start = window.redraws, time.perf_counter()
-        _spin(QEventLoop, QTimer, measure_s)
+        _spin(measure_s)
         elapsed = time.perf_counter() - start
         redraws = window.redraws - redraws0
         heartbeat.stop()
@@ -61,10 +61,12 @@ def run(measure_s: float = MEASURE_S) -> dict[str, float]:
     return {"gui_fps": round(redraws / elapsed, 2), "gui_max_stall_ms": round(1e3 * max(gaps, default=0.0), 2)}
 
 
-def _spin(loop_cls: type, timer_cls: type, seconds: float) -> None:
+def _spin(seconds: float) -> None:
     """Run the Qt event loop for `seconds` of wall time."""
-    loop = loop_cls()
-    timer_cls.singleShot(int(seconds * 1000), loop.quit)
+    from PySide6.QtCore import QEventLoop, QTimer
+
+    loop = QEventLoop()
+    QTimer.singleShot(int(seconds * 1000), loop.quit)
     loop.exec()
 
 

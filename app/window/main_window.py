@@ -111,7 +111,7 @@ class MainWindow(QMainWindow):
         self.status = StatusBar()
         self.setStatusBar(self.status)
         self.resizeDocks([self.docks["teleop"], self.docks["params"]], [200, 700], Qt.Orientation.Vertical)
-        self.resizeDocks([self.docks["teleop"], self.docks["depth"]], [370, 560], Qt.Orientation.Horizontal)
+        self.resizeDocks([self.docks["teleop"], self.docks["depth"]], [420, 540], Qt.Orientation.Horizontal)
 
     def _wire(self) -> None:
         self.session.update_ready.connect(self._on_update)

@@ -55,9 +55,10 @@ class FieldEditor(QWidget):
             spin.setDecimals(decimals_for(self.step))
             spin.setRange(self.lo, self.hi)
             spin.setSingleStep(self.step)
-        spin.setSuffix(f" {self.unit}" if self.unit else "")
         spin.setKeyboardTracking(False)  # typing "0.5" must not apply "0" first
-        spin.setMinimumWidth(95)
+        spin.setMinimumWidth(80)  # the unit is in the row label, so the box only holds the number
+        spin.setToolTip(f"{self.lo:g} to {self.hi:g} {self.unit}, step {self.step:g}")
+        self.slider.setMinimumWidth(90)
         self.spin = spin
         self.slider.valueChanged.connect(self._slider_moved)
         spin.valueChanged.connect(self._spin_changed)

@@ -11,7 +11,7 @@ from __future__ import annotations
 import logging
 from pathlib import Path
 
-from PySide6.QtCore import Signal
+from PySide6.QtCore import Qt, Signal
 from PySide6.QtWidgets import (
     QFormLayout,
     QGroupBox,
@@ -62,6 +62,7 @@ class ParamPanel(QWidget):
         for section in SECTIONS:
             box = QGroupBox(TITLES.get(section.SECTION, section.SECTION))
             form = QFormLayout(box)
+            form.setRowWrapPolicy(QFormLayout.RowWrapPolicy.WrapLongRows)  # long labels go above
             for spec in field_specs(section):
                 editor = FieldEditor(f"{section.SECTION}.{spec.name}", spec)
                 editor.edited.connect(self._edited)
@@ -74,6 +75,7 @@ class ParamPanel(QWidget):
         column.addStretch(1)
         scroll = QScrollArea()
         scroll.setWidgetResizable(True)
+        scroll.setHorizontalScrollBarPolicy(Qt.ScrollBarPolicy.ScrollBarAlwaysOff)
         scroll.setWidget(body)
         return scroll
 

@@ -35,6 +35,8 @@ def test_depth_and_slice_views_are_drawn(qtbot, window: MainWindow) -> None:
     with qtbot.waitSignal(window.redrawn, timeout=2_000):
         pass
     image = window.depth_view.image.image
-    assert image is not None and image.shape == (480, 640, 4)
+    assert image is not None and image.shape == (240, 320)  # drawn at half resolution
+    rect = window.depth_view.image.mapRectToParent(window.depth_view.image.boundingRect())
+    assert (round(rect.width()), round(rect.height())) == (640, 480)  # in full-resolution pixels
     assert window.depth_view.slice_line.value() == window.params.params.depth.slice_row
     assert _points(window.slice_plot.points) > 0
