@@ -37,13 +37,15 @@ class SlamWorker(QObject):
     finished = Signal()
 
     def __init__(self, factory: SourceFactory, params: SlamParams, tick_interval_ms: int = 33,
-                 stop_at_s: float | None = None, deadman_s: float = DEADMAN_S) -> None:
+                 stop_at_s: float | None = None, deadman_s: float = DEADMAN_S,
+                 clock: Callable[[], float] = time.monotonic) -> None:
         super().__init__()
         self._factory = factory
         self._params = params
         self._interval_ms = tick_interval_ms
         self._stop_at_s = stop_at_s
         self._deadman_s = deadman_s
+        self._clock = clock  # injectable so the dead-man can be tested without waiting
         self._source: FrameSource | None = None
         self._intrinsics: Intrinsics | None = None
         self._timer: QTimer | None = None
@@ -80,7 +82,7 @@ class SlamWorker(QObject):
     @Slot(float, float)
     def set_command(self, v_mps: float, omega_radps: float) -> None:
         self._command = (float(v_mps), float(omega_radps))
-        self._command_time = time.monotonic()
+        self._command_time = self._clock()
 
     @Slot(object)
     def set_params(self, params: SlamParams) -> None:
@@ -134,7 +136,7 @@ class SlamWorker(QObject):
             return 0.0, 0.0
         if self._autopilot is not None:
             return self._autopilot.command_at(self._sim_time_s - self._autopilot_t0)
-        if time.monotonic() - self._command_time > self._deadman_s:
+        if self._clock() - self._command_time > self._deadman_s:
             return 0.0, 0.0  # dead-man: no fresh teleop command
         return self._command
 
