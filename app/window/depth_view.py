@@ -24,10 +24,12 @@ STRIDE = 2  # draw every second pixel: the dock is smaller than 640 px and it qu
 
 
 def depth_colormap() -> pg.ColorMap:
-    """Turbo reversed: near is red, far is blue; it contains neither the magenta nor the grey of the masks."""
-    cmap = pg.colormap.get("turbo")
-    cmap.reverse()
-    return cmap
+    """Turbo reversed: near is red, far is blue; it contains neither the magenta nor the grey of the masks.
+
+    Built as a new map: `pg.colormap.get` returns a shared cached object, which must not be reversed.
+    """
+    colors = pg.colormap.get("turbo").getLookupTable(nPts=HUMAN_INDEX, alpha=True)[::-1]
+    return pg.ColorMap(np.linspace(0.0, 1.0, HUMAN_INDEX), colors)
 
 
 def palette(show_human: bool, show_bad: bool) -> NDArray[np.uint8]:

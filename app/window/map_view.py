@@ -65,7 +65,7 @@ class MapView(QWidget):
         self.truth = curve((60, 220, 90, 140), 5.0, name="ground truth", z=1)
         self.odom = curve((255, 170, 40), 1.5, DASH, name="dead reckoning", z=2)
         self.slam = curve((80, 170, 255), 2.0, name="SLAM", z=3)
-        self.gates = curve((255, 255, 120, 110), 1.0, DOT, name="association radius", z=4)
+        self.gates = curve((255, 255, 120, 170), 1.0, DASH, name="association radius", z=4)
         self.links = curve((255, 255, 120, 220), 1.0, z=5)
         self.rings = curve((255, 90, 90, 150), 1.0, name="re-detections", z=6)
         self.lm_ellipses = curve((255, 140, 220), 1.0, name="2σ ellipses", z=7)

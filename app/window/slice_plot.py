@@ -17,6 +17,16 @@ from core.depth import SlicePoints, column_lateral
 from core.records import Intrinsics, Pose2D
 from core.spikes import Spikes
 
+JUMP_M = 0.15  # neighbouring pixels farther apart than this are different surfaces
+
+
+def surface_links(x_m: np.ndarray, y_m: np.ndarray, jump_m: float = JUMP_M) -> np.ndarray:
+    """Which neighbouring slice points to join: same surface only, so depth jumps draw no spokes."""
+    step = np.hypot(np.diff(x_m), np.diff(y_m))
+    links = np.zeros(len(x_m), dtype=bool)
+    links[:-1] = step < jump_m  # NaN compares false: blanked pixels break the line too
+    return links
+
 
 class SlicePlot(QWidget):
     def __init__(self, parent: QWidget | None = None) -> None:
@@ -60,6 +70,7 @@ class SlicePlot(QWidget):
         self._fov_for = intrinsics
 
     def draw(self, sliced: SlicePoints, found: Spikes) -> None:
-        self.points.setData(np.asarray(sliced.y_m), np.asarray(sliced.x_m), connect="finite")
+        x, y = np.asarray(sliced.x_m), np.asarray(sliced.y_m)
+        self.points.setData(y, x, connect=surface_links(x, y))
         self.spikes.setData(x=np.asarray(found.y_m), y=np.asarray(found.x_m))
         self.rejected.setData(x=np.asarray(found.rejected_y_m), y=np.asarray(found.rejected_x_m))

@@ -42,3 +42,23 @@ def test_shapes_are_separated_by_nan() -> None:
     assert list(x[:2]) == [0.0, 1.0] and np.isnan(x[2])
     x, y = geometry.robot_marker(Pose2D(1.0, 1.0, math.pi / 2), length_m=0.3)
     assert math.isclose(y[np.isfinite(y)].max(), 1.3)
+
+
+def test_depth_palette_is_near_red_far_blue_and_stable() -> None:
+    from app.window.depth_view import BAD_INDEX, BAD_RGBA, HUMAN_INDEX, HUMAN_RGBA, palette
+
+    first, second = palette(True, True), palette(True, True)
+    assert np.array_equal(first, second)  # building it twice must not flip a shared colour map
+    near, far = first[0], first[HUMAN_INDEX - 1]
+    assert near[0] > near[2] and far[2] > far[0]
+    assert tuple(first[HUMAN_INDEX]) == HUMAN_RGBA and tuple(first[BAD_INDEX]) == BAD_RGBA
+    hidden = palette(False, False)
+    assert tuple(hidden[HUMAN_INDEX])[:3] == (0, 0, 0)
+
+
+def test_slice_line_breaks_at_depth_jumps_and_gaps() -> None:
+    from app.window.slice_plot import surface_links
+
+    x = np.array([1.0, 1.01, 1.02, 3.0, 3.01, np.nan, 3.02])
+    y = np.zeros_like(x)
+    assert list(surface_links(x, y)) == [True, True, False, True, False, False, False]

@@ -4,9 +4,8 @@ from __future__ import annotations
 
 import numpy as np
 
-from drivers.sim.drive_script import load_drive
-
 from app.window.main_window import MainWindow
+from drivers.sim.drive_script import load_drive
 
 
 def _points(curve) -> int:  # type: ignore[no-untyped-def]

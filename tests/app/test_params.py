@@ -4,10 +4,9 @@ from __future__ import annotations
 
 from pathlib import Path
 
-from core.params import SECTIONS, SlamParams, field_specs
-
 from app.window.main_window import MainWindow
 from app.window.param_panel import ParamPanel
+from core.params import SECTIONS, SlamParams, field_specs
 
 
 def test_one_editor_per_field(qtbot) -> None:
