@@ -21,7 +21,14 @@ from drivers.sim.kinect import KinectModel
 from drivers.sim.lab import FRAME_DT_S, SimLab, SimTick
 
 log = logging.getLogger(__name__)
-BACKENDS = ("ekf-spikes",)
+BACKENDS = {"ekf": "both", "ekf-spikes": "spikes", "ekf-lines": "lines"}  # name -> frontend.landmarks
+
+
+def with_backend(params: SlamParams, backend: str) -> SlamParams:
+    """The parameters for a backend name; an unknown name is an error listing the known ones."""
+    if backend not in BACKENDS:
+        raise ValueError(f"unknown backend {backend!r} (known: {', '.join(BACKENDS)})")
+    return params.with_value("frontend.landmarks", BACKENDS[backend])
 
 
 @dataclass
@@ -156,6 +163,8 @@ def write_outputs(out_dir: Path, record: RunRecord, state: SlamState, summary: d
         export.write_tum(out_dir / "trajectory_truth.tum", record.stamps_s,
                          [p.relative_to(first) for p in record.truth])
     export.write_landmarks_csv(out_dir / "landmarks.csv", landmarks_of(state))
+    if state.grid is not None:
+        export.write_map(out_dir / "map", state.grid)
     export.write_metrics(out_dir / "metrics.json", summary)
 
 

@@ -49,24 +49,29 @@ def associate(
     since_seen_deg: NDArray[np.float64],
     params: AssociationParams,
     ekf_params: EkfParams,
+    landmark_indices: NDArray[np.int64] | None = None,
 ) -> tuple[Association, ...]:
     """Associate observations (world-frame points and their range/bearing) with the mapped landmarks.
 
     `since_seen_m` and `since_seen_deg` give, per landmark, the travel and the
-    turn since it was last observed.
+    turn since it was last observed. `landmark_indices` restricts the search to
+    those state landmarks (the point landmarks when lines share the state);
+    the returned `landmark` is always a state index.
     """
     k = len(observations_xy)
-    m = ekf.landmark_count
-    radii = gate_radius(since_seen_m, since_seen_deg, params) if m else np.zeros(0)
+    indices = np.arange(ekf.landmark_count) if landmark_indices is None else np.asarray(landmark_indices)
+    m = indices.size
+    radii = gate_radius(since_seen_m[indices], since_seen_deg[indices], params) if m else np.zeros(0)
     if m == 0 or k == 0:
         default_r = float(gate_radius(0.0, 0.0, params))
         return tuple(Association(-1, np.inf, default_r) for _ in range(k))
-    landmarks = ekf.landmarks_xy()
+    landmarks = ekf.landmarks_xy()[indices]
     euclid = np.linalg.norm(observations_xy[:, None, :] - landmarks[None, :, :], axis=2)  # (k, m)
     if params.gate == "mahalanobis":
         cost = np.empty((k, m))
         for i in range(k):
             residual, S = innovation_covariances(ekf, float(ranges_m[i]), float(bearings_rad[i]), ekf_params)
+            residual, S = residual[indices], S[indices]
             cost[i] = np.einsum("mi,mi->m", residual, np.linalg.solve(S, residual[..., None])[..., 0])
         allowed = cost <= params.mahalanobis_chi2
     else:
@@ -85,7 +90,7 @@ def associate(
     # The radius drawn for an observation is that of the landmark it matched, or its nearest one.
     nearest = np.argmin(euclid, axis=1)
     return tuple(
-        Association(int(chosen[i]), float(best_cost[i]),
+        Association(int(indices[chosen[i]]) if chosen[i] >= 0 else -1, float(best_cost[i]),
                     float(radii[chosen[i]] if chosen[i] >= 0 else radii[nearest[i]]))
         for i in range(k)
     )

@@ -79,16 +79,21 @@ def band_scan(blanked: Blanked, k: Intrinsics, params: DepthParams, range_min_m:
               range_max_m: float = 4.0) -> Scan:
     """The pseudo-scan of seed 001 Eq. 7-9: per column, the nearest point between floor and ceiling.
 
-    A column with no valid point in the band is NaN (the Kinect reads both too
-    near and too far as 0, so beyond-range cannot be told from invalid).
+    Several rows aggregated this way (seed 000's "several slices") let low
+    obstacles such as a 0.19 m box reach the grid. Per REP 117 a column is
+    NaN when people were blanked in it (unknown), +inf when it has no return
+    at all in the band (beyond range, glass), else the range in metres.
+    Every `band_row_step`-th row is used: a low box still covers many rows.
     """
-    z = blanked.depth_m
-    down = (np.arange(k.height_px, dtype=np.float32) - np.float32(k.cy_px)) / np.float32(k.fy_px)
+    rows = slice(0, k.height_px, params.band_row_step)
+    z = blanked.depth_m[rows]
+    down = (np.arange(k.height_px, dtype=np.float32)[rows] - np.float32(k.cy_px)) / np.float32(k.fy_px)
     height = np.float32(params.camera_height_m) - z * down[:, None]
     in_band = (height >= params.band_floor_m) & (height <= params.band_ceiling_m)
     nearest = np.where(in_band, z, np.inf).min(axis=0)  # NaN compares false: never in band
     lateral = column_lateral(k)
     ranges = nearest * np.sqrt(1.0 + lateral * lateral)
-    ranges = np.where(np.isfinite(ranges), ranges, np.nan)
+    people = blanked.human[rows].any(axis=0)
+    ranges = np.where(np.isfinite(ranges), ranges, np.where(people, np.nan, np.inf))
     angles = np.arctan(lateral)
     return Scan(blanked.stamp_s, frozen_array(angles), frozen_array(ranges), range_min_m, range_max_m)

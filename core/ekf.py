@@ -4,8 +4,9 @@ State `[x, y, theta, l1x, l1y, l2x, l2y, ...]` in the start frame.
 - predict: odometry motion model; the full covariance is propagated, including
   the robot-landmark cross-covariances (P_rl <- F P_rl), the term that
   PythonRobotics' EKF-SLAM was reported to skip.
-- update: range-bearing observations stacked into one update, bearing
-  residuals wrapped, Joseph-form covariance (filterpy.kalman.update).
+- update: range-bearing (points) and rho-alpha (lines, core/lines.py)
+  observations stacked into one update, angle residuals wrapped, Joseph-form
+  covariance (filterpy.kalman.update).
 - augment: a new landmark from one observation, with its full
   cross-covariance to everything already in the state.
 
@@ -134,18 +135,44 @@ def observation_model(state: EkfState, indices: list[int]) -> tuple[Matrix, Matr
     return expected, H
 
 
-def update(state: EkfState, indices: list[int], measured: Matrix,
-           params: EkfParams) -> tuple[EkfState, UpdateDiagnostics]:
-    """Correct the state with observations `measured` (k, 2: range, bearing) of landmarks `indices`."""
-    if not indices:
+@dataclass(frozen=True, slots=True)
+class Measurement:
+    """One observation of landmark `index`: a point (range, bearing) or a line (rho, alpha)."""
+
+    index: int
+    kind: str  # "point" or "line"
+    z: Matrix  # (2,); the second component is an angle in both kinds
+    R: Matrix  # (2, 2)
+
+
+def predict_measurement(state: EkfState, m: Measurement) -> tuple[Matrix, Matrix, Matrix]:
+    """Expected z, d z / d pose (2x3) and d z / d landmark (2x2) for one measurement."""
+    pose = state.x[:3]
+    landmark = state.x[3 + 2 * m.index: 5 + 2 * m.index]
+    if m.kind == "line":
+        from core.lines import observe_line
+
+        return observe_line(pose, landmark)
+    H_pose, H_landmark = observation_jacobians(pose, landmark)
+    return observe(pose, landmark), H_pose, H_landmark
+
+
+def update_mixed(state: EkfState, measurements: list[Measurement]) -> tuple[EkfState, UpdateDiagnostics]:
+    """One stacked EKF update; angle residuals wrapped; Joseph form through filterpy."""
+    if not measurements:
         return state, UpdateDiagnostics(np.zeros(0), 0.0, 0)
-    expected, H = observation_model(state, indices)
-    z = np.asarray(measured, dtype=float).reshape(-1)
-    residual = z - expected
+    k = len(measurements)
+    H = np.zeros((2 * k, state.x.size))
+    residual = np.zeros(2 * k)
+    R = np.zeros((2 * k, 2 * k))
+    for row, m in enumerate(measurements):
+        expected, H_pose, H_landmark = predict_measurement(state, m)
+        rows = slice(2 * row, 2 * row + 2)
+        H[rows, :3] = H_pose
+        H[rows, 3 + 2 * m.index: 5 + 2 * m.index] = H_landmark
+        residual[rows] = m.z - expected
+        R[rows, rows] = m.R
     residual[1::2] = (residual[1::2] + math.pi) % (2 * math.pi) - math.pi
-    R = np.zeros((z.size, z.size))
-    for row in range(len(indices)):
-        R[2 * row: 2 * row + 2, 2 * row: 2 * row + 2] = measurement_noise(z[2 * row], params)
     S = H @ state.P @ H.T + R
     nis = float(residual @ np.linalg.solve(S, residual))
     # filterpy's linear update computes y = z - H x; hand it z = residual + H x so that
@@ -154,7 +181,15 @@ def update(state: EkfState, indices: list[int], measured: Matrix,
     x = np.asarray(x, dtype=float).reshape(-1)
     x[2] = wrap_angle(float(x[2]))
     P = 0.5 * (P + P.T)
-    return EkfState(frozen_array(x), frozen_array(P)), UpdateDiagnostics(frozen_array(residual), nis, z.size)
+    return EkfState(frozen_array(x), frozen_array(P)), UpdateDiagnostics(frozen_array(residual), nis, 2 * k)
+
+
+def update(state: EkfState, indices: list[int], measured: Matrix,
+           params: EkfParams) -> tuple[EkfState, UpdateDiagnostics]:
+    """Correct the state with point observations `measured` (k, 2: range, bearing) of landmarks `indices`."""
+    z = np.asarray(measured, dtype=float).reshape(-1, 2)
+    return update_mixed(state, [Measurement(i, "point", z[row], measurement_noise(float(z[row, 0]), params))
+                                for row, i in enumerate(indices)])
 
 
 def inverse_observation(pose: Matrix, range_m: float, bearing_rad: float) -> Matrix:
@@ -172,17 +207,23 @@ def inverse_observation_jacobians(pose: Matrix, range_m: float, bearing_rad: flo
 
 
 def augment(state: EkfState, range_m: float, bearing_rad: float, params: EkfParams) -> EkfState:
-    """Add a landmark observed at (range, bearing), with its cross-covariances."""
+    """Add a point landmark observed at (range, bearing), with its cross-covariances."""
     pose = state.x[:3]
     G_pose, G_z = inverse_observation_jacobians(pose, range_m, bearing_rad)
+    return augment_with(state, inverse_observation(pose, range_m, bearing_rad), G_pose, G_z,
+                        measurement_noise(range_m, params))
+
+
+def augment_with(state: EkfState, landmark: Matrix, G_pose: Matrix, G_z: Matrix, R: Matrix) -> EkfState:
+    """Append a 2-parameter landmark initialised from the pose: l = g(pose, z), z ~ N(., R)."""
     n = state.x.size
-    x = np.concatenate([state.x, inverse_observation(pose, range_m, bearing_rad)])
+    x = np.concatenate([state.x, landmark])
     P = np.zeros((n + 2, n + 2))
     P[:n, :n] = state.P
     cross = G_pose @ state.P[:3, :]  # (2, n)
     P[n:, :n] = cross
     P[:n, n:] = cross.T
-    P[n:, n:] = G_pose @ state.P[:3, :3] @ G_pose.T + G_z @ measurement_noise(range_m, params) @ G_z.T
+    P[n:, n:] = G_pose @ state.P[:3, :3] @ G_pose.T + G_z @ R @ G_z.T
     return EkfState(frozen_array(x), frozen_array(P))
 
 

@@ -65,6 +65,7 @@ class DepthParams(Section):
     slice_row: int = param(240, lo=0, hi=479, step=1, unit="px", label="Slice row")
     band_floor_m: float = param(0.05, lo=0.0, hi=1.0, step=0.01, unit="m", label="Band floor")
     band_ceiling_m: float = param(1.80, lo=0.1, hi=3.0, step=0.05, unit="m", label="Band ceiling")
+    band_row_step: int = param(2, lo=1, hi=16, step=1, unit="rows", label="Band row step")
 
     def __post_init__(self) -> None:
         Section.__post_init__(self)
@@ -107,7 +108,52 @@ class EkfParams(Section):
     sigma_bearing_rad: float = param(0.01, lo=0.0005, hi=0.5, step=0.0005, unit="rad", label="Bearing noise")
 
 
-SECTIONS: tuple[type[Section], ...] = (DepthParams, SpikeParams, AssociationParams, EkfParams)
+@dataclass(frozen=True, slots=True)
+class LineParams(Section):
+    """RANSAC line landmarks (seed 002 Table 1) and their association gate."""
+
+    SECTION: ClassVar[str] = "lines"
+    sample_points: int = param(8, lo=3, hi=50, step=1, unit="points", label="RANSAC sample size")
+    inlier_m: float = param(0.03, lo=0.002, hi=0.3, step=0.002, unit="m", label="Inlier distance")
+    min_points: int = param(40, lo=5, hi=640, step=1, unit="points", label="Minimum consensus")
+    min_r2: float = param(0.9, lo=0.0, hi=1.0, step=0.01, unit="", label="Minimum R^2")
+    min_length_m: float = param(0.6, lo=0.05, hi=10.0, step=0.05, unit="m", label="Minimum line length")
+    iterations: int = param(30, lo=1, hi=500, step=1, unit="", label="RANSAC iterations")
+    max_lines: int = param(4, lo=1, hi=20, step=1, unit="", label="Lines per scan")
+    max_points: int = param(160, lo=0, hi=640, step=10, unit="points", label="Points used (0: all)")
+    sigma_rho_floor_m: float = param(0.02, lo=0.001, hi=0.5, step=0.001, unit="m", label="Line distance noise")
+    sigma_alpha_floor_rad: float = param(0.01, lo=0.001, hi=0.5, step=0.001, unit="rad", label="Line angle noise")
+    gate_chi2: float = param(9.21, lo=0.1, hi=100.0, step=0.1, unit="chi2", label="Line gate")
+    max_alpha_diff_rad: float = param(0.17, lo=0.01, hi=1.0, step=0.01, unit="rad", label="Line gate angle cap")
+    max_rho_diff_m: float = param(0.3, lo=0.01, hi=2.0, step=0.01, unit="m", label="Line gate distance cap")
+
+
+@dataclass(frozen=True, slots=True)
+class FrontendParams(Section):
+    """Which landmarks feed the EKF; the backends ekf-spikes, ekf-lines and ekf choose it."""
+
+    SECTION: ClassVar[str] = "frontend"
+    landmarks: str = choice("both", options=("spikes", "lines", "both"), label="Landmarks")
+    grid: str = choice("on", options=("on", "off"), label="Occupancy grid")
+
+
+@dataclass(frozen=True, slots=True)
+class GridParams(Section):
+    """Log-odds occupancy grid fed from the band pseudo-scan along the SLAM pose."""
+
+    SECTION: ClassVar[str] = "grid"
+    resolution_m: float = param(0.05, lo=0.01, hi=0.5, step=0.01, unit="m", label="Grid resolution")
+    size_m: float = param(20.0, lo=2.0, hi=200.0, step=1.0, unit="m", label="Grid size")
+    hit_logodds: float = param(0.85, lo=0.01, hi=5.0, step=0.05, unit="", label="Hit log-odds")
+    free_logodds: float = param(0.4, lo=0.01, hi=5.0, step=0.05, unit="", label="Free log-odds")
+    clamp_logodds: float = param(6.0, lo=0.5, hi=50.0, step=0.5, unit="", label="Log-odds clamp")
+    beyond_range_free_m: float = param(1.0, lo=0.0, hi=10.0, step=0.1, unit="m",
+                                       label="Free space cleared by no-return beams")
+    beam_step: int = param(2, lo=1, hi=16, step=1, unit="beams", label="Free-space beam decimation")
+
+
+SECTIONS: tuple[type[Section], ...] = (DepthParams, SpikeParams, AssociationParams, EkfParams, LineParams,
+                                       FrontendParams, GridParams)
 
 
 @dataclass(frozen=True, slots=True)
@@ -116,6 +162,9 @@ class SlamParams:
     spikes: SpikeParams = field(default_factory=SpikeParams)
     association: AssociationParams = field(default_factory=AssociationParams)
     ekf: EkfParams = field(default_factory=EkfParams)
+    lines: LineParams = field(default_factory=LineParams)
+    frontend: FrontendParams = field(default_factory=FrontendParams)
+    grid: GridParams = field(default_factory=GridParams)
 
     def to_dict(self) -> dict[str, dict[str, Any]]:
         return {f.name: dataclasses.asdict(getattr(self, f.name)) for f in dataclasses.fields(self)}

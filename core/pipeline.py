@@ -1,13 +1,13 @@
 """One SLAM step: the seven steps of seed 000 as a pure function of state, inputs and parameters.
 
 1. move: the odometry delta since the last frame predicts the pose (EKF predict);
-2. observe: blank people and bad data, take the slice;
-3. detect: spike landmarks;
+2. observe: blank people and bad data, take the slice (and the band pseudo-scan);
+3. detect: spike landmarks and RANSAC line landmarks;
 4. associate: with the mapped landmarks, through the predicted pose;
 5. estimate the motion: one EKF update with every associated observation;
 6. correct the new landmarks with the corrected pose: tentative ones are
    placed from it, and become EKF landmarks once seen often enough (seed 002);
-7. add them to the map and repeat.
+7. add them to the map (and the scan to the occupancy grid) and repeat.
 """
 
 from __future__ import annotations
@@ -19,51 +19,56 @@ from dataclasses import dataclass, field, replace
 import numpy as np
 from numpy.typing import NDArray
 
-from core import ekf
-from core.association import associate, gate_radius
-from core.depth import Blanked, SlicePoints, blank, slice_row
+from core import ekf, grid
+from core.association import associate
+from core.depth import Blanked, SlicePoints, band_scan, blank, slice_row
+from core.landmark_map import (
+    LandmarkMeta,
+    Tentative,
+    TentativeLine,
+    grow_lines,
+    grow_points,
+    landmarks_of,
+    line_landmarks_of,
+    to_world,
+)
+from core.line_association import associate_lines, line_measurement
+from core.lines import Lines, extract_lines
 from core.params import SlamParams
-from core.records import DepthFrame, Intrinsics, Landmark, OdomDelta, Pose2D, frozen_array
+from core.records import DepthFrame, Intrinsics, Landmark, LineLandmark, OdomDelta, Pose2D, Scan, frozen_array
 from core.spikes import Spikes, spikes
 
+__all__ = ["SlamState", "StepInputs", "StepResult", "ObservationView", "step", "landmarks_of", "line_landmarks_of"]
 
-@dataclass(frozen=True, slots=True)
-class LandmarkMeta:
-    landmark_id: int
-    sightings: int
-    last_seen_travel_m: float
-    last_seen_turn_deg: float
+EMPTY_SPIKES = Spikes(np.zeros(0, dtype=np.int64), *(np.zeros(0) for _ in range(5)))
 
-@dataclass(frozen=True, slots=True)
-class Tentative:
-    """A landmark candidate kept outside the filter until seen `min_sightings` times."""
-
-    x_m: float
-    y_m: float
-    sightings: int
-    last_frame: int
 
 @dataclass(frozen=True, slots=True)
 class SlamState:
     filter: ekf.EkfState = field(default_factory=ekf.initial_state)
     meta: tuple[LandmarkMeta, ...] = ()
     tentative: tuple[Tentative, ...] = ()
+    tentative_lines: tuple[TentativeLine, ...] = ()
     frame_index: int = 0
     travel_m: float = 0.0  # odometer: total distance driven
     turn_deg: float = 0.0  # odometer: total absolute turn
     odom_pose: Pose2D = Pose2D(0.0, 0.0, 0.0)  # dead reckoning alone, for comparison
     next_id: int = 0
+    grid: grid.GridMap | None = None
+    rng_seed: int = 0  # RANSAC sampling is seeded per frame from this, so runs repeat exactly
 
     @property
     def pose(self) -> Pose2D:
         x = self.filter.x
         return Pose2D(float(x[0]), float(x[1]), float(x[2]))
 
+
 @dataclass(frozen=True, slots=True)
 class StepInputs:
     frame: DepthFrame
     odom: OdomDelta
     intrinsics: Intrinsics
+
 
 @dataclass(frozen=True, slots=True)
 class ObservationView:
@@ -73,6 +78,7 @@ class ObservationView:
     y_m: float
     radius_m: float
     landmark_id: int  # -1 when it matched no mapped landmark
+
 
 @dataclass(frozen=True, slots=True)
 class StepResult:
@@ -91,9 +97,15 @@ class StepResult:
     nis: float
     nis_dof: int
     timings_ms: dict[str, float]
+    lines: Lines = Lines(())
+    line_landmarks: tuple[LineLandmark, ...] = ()
+    scan: Scan | None = None
+    grid: grid.GridMap | None = None
+
 
 def step(state: SlamState, inputs: StepInputs, params: SlamParams) -> tuple[SlamState, StepResult]:
     clock = _Clock()
+    use = params.frontend.landmarks
     odom = inputs.odom
     # 1. move
     predicted = ekf.predict(state.filter, odom, params.ekf)
@@ -107,33 +119,42 @@ def step(state: SlamState, inputs: StepInputs, params: SlamParams) -> tuple[Slam
     sliced = slice_row(blanked, inputs.intrinsics, params.depth)
     clock.lap("slice_ms")
     # 3. detect
-    found = spikes(sliced, params.spikes)
+    found = spikes(sliced, params.spikes) if use in ("spikes", "both") else EMPTY_SPIKES
     clock.lap("spikes_ms")
+    rng = np.random.default_rng((state.rng_seed, state.frame_index))
+    lines = extract_lines(sliced, params.lines, rng) if use in ("lines", "both") else Lines(())
+    clock.lap("ransac_ms")
     # 4. associate through the predicted pose
     ranges, bearings = found.range_m, found.bearing_rad
-    world_xy = _to_world(predicted.x[:3], ranges, bearings)
+    world_xy = to_world(predicted.x[:3], ranges, bearings)
+    point_idx = np.array([i for i, m in enumerate(state.meta) if m.kind == "point"], dtype=np.int64)
+    line_idx = [i for i, m in enumerate(state.meta) if m.kind == "line"]
     since_m = np.array([travel - m.last_seen_travel_m for m in state.meta])
     since_deg = np.array([turn - m.last_seen_turn_deg for m in state.meta])
-    matches = associate(predicted, world_xy, ranges, bearings, since_m, since_deg,
-                        params.association, params.ekf)
+    matches = associate(predicted, world_xy, ranges, bearings, since_m, since_deg, params.association,
+                        params.ekf, point_idx)
+    line_matches = associate_lines(predicted, lines.features, line_idx, params.lines)
     clock.lap("associate_ms")
     # 5. estimate the motion
-    matched = [i for i, a in enumerate(matches) if a.landmark >= 0]
-    measured = np.stack([ranges[matched], bearings[matched]], axis=1) if matched else np.zeros((0, 2))
-    corrected, diagnostics = ekf.update(predicted, [matches[i].landmark for i in matched], measured, params.ekf)
+    measurements = [ekf.Measurement(a.landmark, "point", np.array([ranges[i], bearings[i]]),
+                                    ekf.measurement_noise(float(ranges[i]), params.ekf))
+                    for i, a in enumerate(matches) if a.landmark >= 0]
+    measurements += [line_measurement(j, f) for j, f in zip(line_matches, lines.features, strict=True) if j >= 0]
+    corrected, diagnostics = ekf.update_mixed(predicted, measurements)
     meta = list(state.meta)
-    for i in matched:
-        j = matches[i].landmark
-        meta[j] = LandmarkMeta(meta[j].landmark_id, meta[j].sightings + 1, travel, turn)
+    for a in matches:
+        if a.landmark >= 0:
+            meta[a.landmark] = meta[a.landmark].seen(travel, turn)
     clock.lap("ekf_ms")
     # 6-7. place new observations with the corrected pose, promote the steady ones
+    grown = replace(state, filter=corrected, meta=tuple(meta), frame_index=state.frame_index + 1,
+                    travel_m=travel, turn_deg=turn, odom_pose=odom_pose)
     unmatched = [i for i, a in enumerate(matches) if a.landmark < 0]
-    new_state = _grow_map(
-        replace(state, filter=corrected, meta=tuple(meta), frame_index=state.frame_index + 1,
-                travel_m=travel, turn_deg=turn, odom_pose=odom_pose),
-        ranges[unmatched], bearings[unmatched], params,
-    )
+    grown = grow_points(grown, ranges[unmatched], bearings[unmatched], params)
+    grown = grow_lines(grown, lines.features, line_matches, params)
     clock.lap("ekf_ms")
+    scan, grid_map = _map_scan(grown, blanked, inputs.intrinsics, params, clock)
+    grown = replace(grown, grid=grid_map)
     views = tuple(
         ObservationView(float(world_xy[i, 0]), float(world_xy[i, 1]), a.radius_m,
                         state.meta[a.landmark].landmark_id if a.landmark >= 0 else -1)
@@ -141,57 +162,26 @@ def step(state: SlamState, inputs: StepInputs, params: SlamParams) -> tuple[Slam
     )
     result = StepResult(
         stamp_s=inputs.frame.stamp_s, frame_index=state.frame_index, blanked=blanked, slice=sliced,
-        spikes=found, observations=views, pose=new_state.pose,
-        pose_cov=frozen_array(new_state.filter.P[:3, :3].copy()), odom_pose=odom_pose,
-        landmarks=landmarks_of(new_state), nis=diagnostics.nis, nis_dof=diagnostics.dof,
-        timings_ms=clock.laps,
+        spikes=found, observations=views, pose=grown.pose,
+        pose_cov=frozen_array(grown.filter.P[:3, :3].copy()), odom_pose=odom_pose,
+        landmarks=landmarks_of(grown), nis=diagnostics.nis, nis_dof=diagnostics.dof,
+        timings_ms=clock.laps, lines=lines, line_landmarks=line_landmarks_of(grown), scan=scan, grid=grid_map,
     )
-    return new_state, result
+    return grown, result
 
-def _grow_map(state: SlamState, ranges: NDArray[np.float64], bearings: NDArray[np.float64],
-              params: SlamParams) -> SlamState:
-    """Match unassociated spikes to tentative landmarks; promote those seen often enough."""
-    p = params.association
-    pose = state.filter.x[:3]
-    world = _to_world(pose, ranges, bearings)
-    tentative = [t for t in state.tentative if state.frame_index - t.last_frame <= p.tentative_ttl_frames]
-    filt, meta, next_id = state.filter, list(state.meta), state.next_id
-    radius = float(gate_radius(0.0, 0.0, p))
-    for (wx, wy), r, b in zip(world, ranges, bearings, strict=True):
-        distances = [math.hypot(t.x_m - wx, t.y_m - wy) for t in tentative]
-        j = int(np.argmin(distances)) if distances else -1
-        if j >= 0 and distances[j] <= radius:
-            t = tentative[j]
-            n = t.sightings + 1
-            if n >= p.min_sightings:
-                filt = ekf.augment(filt, float(r), float(b), params.ekf)
-                meta.append(LandmarkMeta(next_id, n, state.travel_m, state.turn_deg))
-                next_id += 1
-                del tentative[j]
-            else:  # running mean keeps the candidate where it is really seen
-                tentative[j] = Tentative(t.x_m + (wx - t.x_m) / n, t.y_m + (wy - t.y_m) / n, n, state.frame_index)
-        elif p.min_sightings <= 1:
-            filt = ekf.augment(filt, float(r), float(b), params.ekf)
-            meta.append(LandmarkMeta(next_id, 1, state.travel_m, state.turn_deg))
-            next_id += 1
-        else:
-            tentative.append(Tentative(float(wx), float(wy), 1, state.frame_index))
-    return replace(state, filter=filt, meta=tuple(meta), tentative=tuple(tentative), next_id=next_id)
 
-def _to_world(pose: NDArray[np.float64], ranges: NDArray[np.float64],
-              bearings: NDArray[np.float64]) -> NDArray[np.float64]:
-    angle = pose[2] + bearings
-    return np.stack([pose[0] + ranges * np.cos(angle), pose[1] + ranges * np.sin(angle)], axis=1)
+def _map_scan(state: SlamState, blanked: Blanked, intrinsics: Intrinsics, params: SlamParams,
+              clock: _Clock) -> tuple[Scan | None, grid.GridMap | None]:
+    """Step 7 for the grid: the band pseudo-scan integrated along the corrected pose."""
+    if params.frontend.grid != "on":
+        return None, state.grid
+    scan = band_scan(blanked, intrinsics, params.depth, params.spikes.min_range_m, params.spikes.max_range_m)
+    clock.lap("band_ms")
+    current = state.grid if state.grid is not None else grid.empty_grid(params.grid)
+    updated = grid.integrate(current, scan, state.pose, params.grid)
+    clock.lap("grid_update_ms")
+    return scan, updated
 
-def landmarks_of(state: SlamState) -> tuple[Landmark, ...]:
-    P = state.filter.P
-    out = []
-    for i, m in enumerate(state.meta):
-        a = 3 + 2 * i
-        x, y = state.filter.landmark_xy(i)
-        out.append(Landmark(m.landmark_id, x, y, float(P[a, a]), float(P[a, a + 1]), float(P[a + 1, a + 1]),
-                            m.sightings))
-    return tuple(out)
 
 class _Clock:
     """Accumulates wall time per stage; diagnostics are returned as data, never printed."""
@@ -206,3 +196,7 @@ class _Clock:
         self.laps["pipeline_ms"] = 1e3 * (now - self._start)
         self._last = now
 
+
+# Old private names, still used by core/landmark_slam.py (being written in parallel); to be removed.
+_grow_map = grow_points
+_to_world = to_world

@@ -188,3 +188,20 @@ class Truth:
     stamp_s: float
     pose: Pose2D
     people_xy_m: tuple[tuple[float, float], ...] = field(default_factory=tuple)
+
+
+@dataclass(frozen=True, slots=True)
+class LineLandmark:
+    """A mapped infinite line x cos(alpha) + y sin(alpha) = rho, with the extent seen so far."""
+
+    landmark_id: int
+    rho_m: float
+    alpha_rad: float
+    var_rho: float
+    cov_rho_alpha: float
+    var_alpha: float
+    observations: int
+    x0_m: float
+    y0_m: float
+    x1_m: float
+    y1_m: float

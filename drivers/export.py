@@ -9,6 +9,10 @@ from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
 
+import cv2
+import numpy as np
+
+from core.grid import GridMap
 from core.records import Landmark, Pose2D
 
 
@@ -27,6 +31,27 @@ def write_landmarks_csv(path: Path, landmarks: Sequence[Landmark]) -> None:
         for lm in landmarks:
             writer.writerow([lm.landmark_id, f"{lm.x_m:.6f}", f"{lm.y_m:.6f}", f"{lm.cov_xx:.9g}",
                              f"{lm.cov_xy:.9g}", f"{lm.cov_yy:.9g}", lm.observations])
+
+
+def write_map(stem: Path, grid: GridMap, occupied_thresh: float = 0.65, free_thresh: float = 0.196) -> None:
+    """map_server PGM + YAML (row 0 at the top, 0 = occupied) and a PNG of the same picture."""
+    probability = grid.probability()
+    known = grid.logodds != 0
+    image = np.full(probability.shape, 205, dtype=np.uint8)  # unknown: map_server's grey
+    image[known] = np.round((1.0 - probability[known]) * 255.0).astype(np.uint8)
+    image = np.flipud(image)  # the grid's row 0 is the lowest y; the image's is the top
+    height, width = int(image.shape[0]), int(image.shape[1])
+    with stem.with_suffix(".pgm").open("wb") as f:
+        f.write(f"P5\n# SlamDesk occupancy grid\n{width} {height}\n255\n".encode("ascii"))
+        f.write(image.tobytes())
+    stem.with_suffix(".yaml").write_text(
+        f"image: {stem.with_suffix('.pgm').name}\n"
+        f"resolution: {grid.resolution_m}\n"
+        f"origin: [{grid.origin_x_m}, {grid.origin_y_m}, 0.0]\n"
+        f"negate: 0\noccupied_thresh: {occupied_thresh}\nfree_thresh: {free_thresh}\nmode: trinary\n",
+        encoding="utf-8",
+    )
+    cv2.imwrite(str(stem.with_suffix(".png")), image)
 
 
 def write_metrics(path: Path, metrics: dict[str, Any]) -> None:

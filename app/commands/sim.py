@@ -9,7 +9,7 @@ import sys
 import time
 from pathlib import Path
 
-from app.headless import BACKENDS, run_sim, summarise, write_outputs
+from app.headless import BACKENDS, run_sim, summarise, with_backend, write_outputs
 from core.params import SlamParams, load_params
 from drivers.sim.drive_script import load_drive
 from drivers.sim.lab import LinkFactory, SimLab
@@ -21,7 +21,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--drive", default="loop", help="drive script name in resources/drives or a .toml path")
     parser.add_argument("--seconds", type=float, default=None, help="simulated seconds (default: the script's length)")
     parser.add_argument("--seed", type=int, default=1, help="random seed for sensor and odometry noise")
-    parser.add_argument("--backend", default="ekf-spikes", help=f"SLAM backend ({', '.join(BACKENDS)})")
+    parser.add_argument("--backend", default="ekf", help=f"SLAM backend ({', '.join(BACKENDS)}; default ekf)")
     parser.add_argument("--params", type=Path, default=None, help="parameter TOML file")
     parser.add_argument("--param", action="append", default=[], metavar="SECTION.NAME=VALUE",
                         help="override one parameter (repeatable)")
@@ -39,11 +39,9 @@ def build_params(args: argparse.Namespace) -> SlamParams:
 
 
 def run(args: argparse.Namespace) -> int:
-    if args.backend not in BACKENDS:
-        raise ValueError(f"unknown backend {args.backend!r} (known: {', '.join(BACKENDS)})")
-    params = build_params(args)
+    params = with_backend(build_params(args), args.backend)
     world = load_world(args.world)
-    script = load_drive(args.drive)
+    script = load_drive(args.drive, world.name)
     seconds = script.duration_s + 1.0 if args.seconds is None else args.seconds
     if not math.isfinite(seconds) or seconds <= 0:
         raise ValueError(f"--seconds: expected a positive number, got {seconds}")

@@ -55,10 +55,16 @@ def available_drives() -> list[str]:
     return sorted(p.stem for p in DRIVES_DIR.glob("*.toml"))
 
 
-def load_drive(name_or_path: str | Path) -> DriveScript:
+def load_drive(name_or_path: str | Path, world: str | None = None) -> DriveScript:
+    """A script by path, or by name: `resources/drives/<world>/<name>.toml` first, then the generic one.
+
+    Scripts are open loop, so a world whose shape differs from the lab (the
+    corridor, the bare room) ships its own versions laid out for its start.
+    """
     path = Path(name_or_path)
     if not path.suffix:
-        path = DRIVES_DIR / f"{name_or_path}.toml"
+        specific = DRIVES_DIR / str(world) / f"{name_or_path}.toml"
+        path = specific if world and specific.is_file() else DRIVES_DIR / f"{name_or_path}.toml"
     if not path.is_file():
         raise DriveScriptError(f"unknown drive script {str(name_or_path)!r} (known: {', '.join(available_drives())})")
     try:

@@ -67,7 +67,11 @@ def test_band_scan_takes_nearest_in_band_and_ignores_floor() -> None:
     np.testing.assert_allclose(forward[300:310], 3.0, atol=1e-3)
 
 
-def test_band_scan_invalid_is_nan() -> None:
+def test_band_scan_no_return_is_inf_and_people_are_nan() -> None:
     z = np.zeros((480, 640), dtype=np.uint16)
-    scan = band_scan(blank(sdk_frame(z, np.zeros_like(z, dtype=np.uint8))), K, DepthParams())
-    assert np.isnan(scan.ranges_m).all()
+    z[:, 300:310] = 2000
+    player = np.zeros_like(z, dtype=np.uint8)
+    player[:, 300:310] = 2
+    scan = band_scan(blank(sdk_frame(z, player)), K, DepthParams())
+    assert np.isposinf(scan.ranges_m[:300]).all() and np.isposinf(scan.ranges_m[310:]).all()
+    assert np.isnan(scan.ranges_m[300:310]).all()

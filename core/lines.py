@@ -1,0 +1,184 @@
+"""Line landmarks: RANSAC on the slice (seed 002 Table 1) and the (rho, alpha) observation model.
+
+Extraction, after seed 002: the points are ordered by bearing, so a sample is
+a run of consecutive good points; the sample line's consensus (points within
+`inlier_m`) must reach `min_points`; the consensus is refit by total least
+squares, and if that refit explains the points worse than R^2 `min_r2` the
+sample line is kept instead. Each accepted line removes its points; the
+greedy search repeats until no line is found.
+
+Representation: an infinite line by its normal, (rho, alpha) with
+x cos(alpha) + y sin(alpha) = rho. Seed 002 projected the world origin onto
+each line to get a point landmark, which depends on where the origin is (it
+made their landmarks cluster around the origin and degenerates for lines
+through it). (rho, alpha) in the world frame is intrinsic to the wall: the
+robot's pose enters only the observation model below, whose Jacobians are
+exact and tested. In the robot frame the normal always points away from the
+robot (rho >= 0).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+from numpy.typing import NDArray
+
+from core.depth import SlicePoints
+from core.params import LineParams
+from core.records import frozen_array, wrap_angle
+
+Matrix = NDArray[np.float64]
+
+
+@dataclass(frozen=True, slots=True)
+class LineFeature:
+    """A fitted line in the robot frame, with the extent of its points for drawing."""
+
+    rho_m: float
+    alpha_rad: float
+    sigma_rho_m: float
+    sigma_alpha_rad: float
+    x0_m: float
+    y0_m: float
+    x1_m: float
+    y1_m: float
+    points: int
+
+
+@dataclass(frozen=True, slots=True)
+class Lines:
+    features: tuple[LineFeature, ...]
+
+
+def normalise(rho: float, alpha: float) -> tuple[float, float]:
+    """The same line with rho >= 0."""
+    if rho < 0:
+        return -rho, wrap_angle(alpha + math.pi)
+    return rho, wrap_angle(alpha)
+
+
+def fit_tls(x: Matrix, y: Matrix) -> tuple[float, float, float]:
+    """Total least squares line through points: (rho, alpha, residual rms)."""
+    mx, my = float(np.mean(x)), float(np.mean(y))
+    dx, dy = x - mx, y - my
+    sxx, syy, sxy = float(dx @ dx), float(dy @ dy), float(dx @ dy)
+    alpha = 0.5 * math.atan2(-2.0 * sxy, syy - sxx)  # normal direction minimising the spread along it
+    rho = mx * math.cos(alpha) + my * math.sin(alpha)
+    rho, alpha = normalise(rho, alpha)
+    residual = x * math.cos(alpha) + y * math.sin(alpha) - rho
+    return rho, alpha, float(np.sqrt(np.mean(residual * residual)))
+
+
+def r_squared(x: Matrix, y: Matrix, rho: float, alpha: float) -> float:
+    """1 - (squared distances to the line) / (total spread): 1 is a perfect line."""
+    d = x * math.cos(alpha) + y * math.sin(alpha) - rho
+    spread = float(np.sum((x - x.mean()) ** 2 + (y - y.mean()) ** 2))
+    return 1.0 - float(d @ d) / spread if spread > 0 else 0.0
+
+
+def extract_lines(points: SlicePoints, params: LineParams, rng: np.random.Generator) -> Lines:
+    good = np.isfinite(points.x_m) & np.isfinite(points.y_m)
+    x_all, y_all = points.x_m[good], points.y_m[good]
+    # Far points are noisy (z^2) and sparse; decimating keeps the fit cheap without losing walls.
+    step = max(1, x_all.size // params.max_points) if params.max_points > 0 else 1
+    x_all, y_all = x_all[::step], y_all[::step]
+    remaining = np.ones(x_all.size, dtype=bool)
+    found: list[LineFeature] = []
+    for _ in range(params.max_lines):
+        feature, used = _best_line(x_all, y_all, remaining, params, rng)
+        if feature is None:
+            break
+        found.append(feature)
+        remaining &= ~used
+    return Lines(tuple(found))
+
+
+def _best_line(x: Matrix, y: Matrix, remaining: NDArray[np.bool_], params: LineParams,
+               rng: np.random.Generator) -> tuple[LineFeature | None, NDArray[np.bool_]]:
+    idx = np.flatnonzero(remaining)
+    n = params.sample_points
+    if idx.size < max(n, params.min_points):
+        return None, remaining
+    best: tuple[int, float, float, NDArray[np.bool_]] | None = None
+    for _ in range(params.iterations):
+        start = int(rng.integers(0, idx.size - n + 1))
+        sample = idx[start: start + n]
+        if sample[-1] - sample[0] > 2 * n:  # consecutive in the scan, not across a gap
+            continue
+        rho, alpha, rms = fit_tls(x[sample], y[sample])
+        if rms > params.inlier_m:
+            continue
+        distance = np.abs(x * math.cos(alpha) + y * math.sin(alpha) - rho)
+        consensus = remaining & (distance <= params.inlier_m)
+        count = int(consensus.sum())
+        if count >= params.min_points and (best is None or count > best[0]):
+            best = (count, rho, alpha, consensus)
+    if best is None:
+        return None, remaining
+    _, rho_s, alpha_s, consensus = best
+    cx, cy = x[consensus], y[consensus]
+    rho, alpha, rms = fit_tls(cx, cy)
+    if r_squared(cx, cy, rho, alpha) < params.min_r2:
+        rho, alpha = rho_s, alpha_s  # seed 002: keep the sample line when the consensus fit is poor
+    feature = _feature(cx, cy, rho, alpha, rms, params)
+    if feature is None:
+        return None, remaining
+    return feature, consensus
+
+
+def _feature(x: Matrix, y: Matrix, rho: float, alpha: float, rms: float, params: LineParams) -> LineFeature | None:
+    direction = np.array([-math.sin(alpha), math.cos(alpha)])
+    along = x * direction[0] + y * direction[1]
+    length = float(along.max() - along.min())
+    if length < params.min_length_m:
+        return None
+    foot = np.array([rho * math.cos(alpha), rho * math.sin(alpha)])
+    p0, p1 = foot + direction * along.min(), foot + direction * along.max()
+    count = x.size
+    # Uncertainty of a TLS fit: the centroid's offset and the slope over the line's length.
+    sigma_rho = max(params.sigma_rho_floor_m, rms / math.sqrt(count))
+    sigma_alpha = max(params.sigma_alpha_floor_rad, rms * math.sqrt(12.0 / count) / max(length, 1e-3))
+    return LineFeature(rho, alpha, sigma_rho, sigma_alpha, float(p0[0]), float(p0[1]), float(p1[0]),
+                       float(p1[1]), count)
+
+
+# --- observation model ---------------------------------------------------------------
+
+
+def observe_line(pose: Matrix, line: Matrix) -> tuple[Matrix, Matrix, Matrix]:
+    """Expected (rho, alpha) in the robot frame of a world line, and d/d pose (2x3), d/d line (2x2).
+
+    The normal is flipped when needed so that the expected rho is >= 0, like
+    the measured one; the Jacobian rows flip with it.
+    """
+    x, y, th = pose
+    rho_w, alpha_w = line
+    c, s = math.cos(alpha_w), math.sin(alpha_w)
+    rho = rho_w - (x * c + y * s)
+    alpha = alpha_w - th
+    H_pose = np.array([[-c, -s, 0.0], [0.0, 0.0, -1.0]])
+    H_line = np.array([[1.0, x * s - y * c], [0.0, 1.0]])
+    if rho < 0:
+        rho, alpha = -rho, alpha + math.pi
+        H_pose[0] *= -1.0
+        H_line[0] *= -1.0
+    return np.array([rho, wrap_angle(alpha)]), H_pose, H_line
+
+
+def line_to_world(pose: Matrix, rho_m: float, alpha_rad: float) -> tuple[Matrix, Matrix, Matrix]:
+    """World (rho, alpha) of a robot-frame line, and d/d pose (2x3), d/d (rho, alpha) (2x2)."""
+    x, y, th = pose
+    alpha_w = alpha_rad + th
+    c, s = math.cos(alpha_w), math.sin(alpha_w)
+    rho_w = rho_m + x * c + y * s
+    d_rho_d_alpha = -x * s + y * c
+    G_pose = np.array([[c, s, d_rho_d_alpha], [0.0, 0.0, 1.0]])
+    G_z = np.array([[1.0, d_rho_d_alpha], [0.0, 1.0]])
+    return np.array([rho_w, wrap_angle(alpha_w)]), G_pose, G_z
+
+
+def line_segments(lines: Lines) -> Matrix:
+    """(n, 4) endpoints x0, y0, x1, y1 in the robot frame, for drawing."""
+    return frozen_array(np.array([[f.x0_m, f.y0_m, f.x1_m, f.y1_m] for f in lines.features]).reshape(-1, 4))
