@@ -4,8 +4,10 @@ Every beam with a return marks its end cell occupied and the cells it crossed
 free, by sampling the rays at half a cell and counting samples per cell with
 one bincount (vectorised over all beams). A NaN beam (blanked people, bad data)
 is never integrated; a +inf beam (no return: beyond range or glass) clears free
-space only up to `beyond_range_free_m`, since a Kinect 0 can also mean "too
-near". Row 0 of `logodds` is the lowest y, as in map_server's origin
+space only up to `beyond_range_free_m`. Its default is 0 for the Kinect: a
+Kinect 0 also means "nearer than 0.8 m", and clearing through a wall the robot
+is close to erased that wall in the featureless room. A laser's no-return
+really is beyond range, so laser logs can set a limit of a few metres. Row 0 of `logodds` is the lowest y, as in map_server's origin
 convention; the PGM writer flips it so row 0 is at the top.
 """
 
@@ -89,10 +91,12 @@ def occupied_mask(grid: GridMap, threshold: float = 0.65) -> NDArray[np.bool_]:
 
 
 def inner_extent_m(grid: GridMap, center_x_m: float, center_y_m: float, band_m: float = 0.5) -> tuple[float, float]:
-    """Free width and height of a room: between the innermost occupied cells through its centre.
+    """Inner width and height of a room: between the innermost occupied cells through its centre.
 
-    Measured on every row (column) within `band_m` of the centre and reported
-    as the median, so one stray cell does not decide it.
+    The distance is taken between those cells' centres, the best estimate of
+    where each wall surface lies inside its cell. It is measured on every row
+    (column) within `band_m` of the centre and reported as the median, so one
+    stray cell does not decide it.
     """
     occ = occupied_mask(grid)
     res = grid.resolution_m
@@ -106,7 +110,7 @@ def inner_extent_m(grid: GridMap, center_x_m: float, center_y_m: float, band_m: 
             left = np.flatnonzero(line[:centre])
             right = np.flatnonzero(line[centre:])
             if left.size and right.size:
-                out.append((centre + right[0] - left[-1] - 1) * res)
+                out.append((centre + right[0] - left[-1]) * res)
         return out
 
     widths = spans(occ[max(0, r0 - half): r0 + half + 1, :], c0)

@@ -147,7 +147,7 @@ class GridParams(Section):
     hit_logodds: float = param(0.85, lo=0.01, hi=5.0, step=0.05, unit="", label="Hit log-odds")
     free_logodds: float = param(0.4, lo=0.01, hi=5.0, step=0.05, unit="", label="Free log-odds")
     clamp_logodds: float = param(6.0, lo=0.5, hi=50.0, step=0.5, unit="", label="Log-odds clamp")
-    beyond_range_free_m: float = param(1.0, lo=0.0, hi=10.0, step=0.1, unit="m",
+    beyond_range_free_m: float = param(0.0, lo=0.0, hi=10.0, step=0.1, unit="m",
                                        label="Free space cleared by no-return beams")
     beam_step: int = param(2, lo=1, hi=16, step=1, unit="beams", label="Free-space beam decimation")
 

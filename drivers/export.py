@@ -40,7 +40,7 @@ def write_map(stem: Path, grid: GridMap, occupied_thresh: float = 0.65, free_thr
     image = np.full(probability.shape, 205, dtype=np.uint8)  # unknown: map_server's grey
     image[known] = np.round((1.0 - probability[known]) * 255.0).astype(np.uint8)
     image = np.flipud(image)  # the grid's row 0 is the lowest y; the image's is the top
-    height, width = int(image.shape[0]), int(image.shape[1])
+    height, width = probability.shape
     with stem.with_suffix(".pgm").open("wb") as f:
         f.write(f"P5\n# SlamDesk occupancy grid\n{width} {height}\n255\n".encode("ascii"))
         f.write(image.tobytes())
