@@ -7,8 +7,9 @@ is never integrated; a +inf beam (no return: beyond range or glass) clears free
 space only up to `beyond_range_free_m`. Its default is 0 for the Kinect: a
 Kinect 0 also means "nearer than 0.8 m", and clearing through a wall the robot
 is close to erased that wall in the featureless room. A laser's no-return
-really is beyond range, so laser logs can set a limit of a few metres. Row 0 of `logodds` is the lowest y, as in map_server's origin
-convention; the PGM writer flips it so row 0 is at the top.
+really is beyond range, so laser logs can set a limit of a few metres.
+Row 0 of `logodds` is the lowest y, as in map_server's origin convention;
+the PGM writer flips it so row 0 is at the top.
 """
 
 from __future__ import annotations
