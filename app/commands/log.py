@@ -1,0 +1,309 @@
+"""`slamdesk log PATH`: a headless run of the EKF over a public dataset log (CARMEN, Mines, DP-SLAM, MRCLAM, ...).
+
+Laser logs run the ekf-spikes backend on every scan (optionally cropped to a
+Kinect-like view with --fov-deg / --range-m); landmark logs (MRCLAM, Victoria
+Park) run the EKF on their range/bearing sightings, with the dataset's
+identities (--association ids) or ours. Trajectory stamps are the log's own:
+one pose per scan, or per group of simultaneous sightings.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import logging
+import math
+import sys
+import time
+from collections import Counter
+from collections.abc import Iterable
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from app.headless import BACKENDS
+from core.landmark_slam import (
+    ASSOCIATIONS,
+    DeadReckoningMap,
+    id_repairs,
+    LandmarkStep,
+    observe,
+    predict,
+    score_by_id,
+    step_scan,
+)
+from core.params import SlamParams, load_params
+from core.pipeline import SlamState, landmarks_of
+from core.records import OdomDelta, Pose2D, Scan
+from drivers import export
+from drivers.logs.crop import check_fov, crop_scan, parse_range
+from drivers.logs.detect import FORMATS, open_log
+from drivers.logs.records import LandmarkSighting, LandmarkTruth, LaserMount, LogRecord
+
+log = logging.getLogger(__name__)
+LOG_BACKENDS = ("ekf", *BACKENDS)
+
+# Defaults for landmark logs, measured on MRCLAM Dataset1 robots 1-5 (see README, "slamdesk log"). The
+# Create's camera sees barcodes up to ~5 m with ~0.1 m range and ~0.03 rad bearing error, far worse than
+# the Kinect defaults; the (v, omega) odometry drifts mainly in heading.
+LANDMARK_DEFAULTS = (
+    "ekf.sigma_range_m=0.1", "ekf.sigma_range_per_m2=0.01", "ekf.sigma_bearing_rad=0.03",
+    "ekf.sigma_dist_per_m=0.1", "ekf.sigma_yaw_per_rad=0.15", "ekf.sigma_yaw_per_m=0.1",
+    "association.gate=mahalanobis", "association.mahalanobis_chi2=13.8",
+    "association.l=0.3", "association.min_sightings=3", "association.tentative_ttl_frames=100",
+)
+
+
+def add_arguments(parser: argparse.ArgumentParser) -> None:
+    parser.add_argument("path", type=Path, help="log file (CARMEN .clf[.bz2], Mines .dat, DP-SLAM .log) "
+                                                "or dataset folder (MRCLAM, Victoria Park)")
+    parser.add_argument("--format", default="auto", choices=("auto", *FORMATS), help="log format (default: detect)")
+    parser.add_argument("--robot", type=int, default=None, help="MRCLAM: robot number N (RobotN_*.dat)")
+    parser.add_argument("--backend", default="ekf", help=f"SLAM backend ({', '.join(LOG_BACKENDS)})")
+    parser.add_argument("--association", default=None, choices=ASSOCIATIONS,
+                        help="landmark logs: the dataset's ids or our association (default: ids when the log has them)")
+    parser.add_argument("--fov-deg", type=float, default=None, help="laser logs: keep beams within +-F/2 of the front")
+    parser.add_argument("--range-m", default=None, metavar="A:B", help="laser logs: readings outside A..B invalid")
+    parser.add_argument("--lenient", action="store_true", help="skip and count malformed lines instead of failing")
+    parser.add_argument("--max-steps", type=int, default=None, help="stop after this many scans / sighting groups")
+    parser.add_argument("--params", type=Path, default=None, help="parameter TOML file")
+    parser.add_argument("--param", action="append", default=[], metavar="SECTION.NAME=VALUE",
+                        help="override one parameter (repeatable)")
+    parser.add_argument("--out", type=Path, default=Path("runs/log"), help="output directory")
+    parser.add_argument("--quiet", action="store_true", help="no progress bar")
+
+
+@dataclass
+class LogRun:
+    """What a run collects (owned by the run loop only)."""
+
+    stamps_s: list[float] = field(default_factory=list)
+    estimate: list[Pose2D] = field(default_factory=list)
+    odometry: list[Pose2D] = field(default_factory=list)
+    step_ms: list[float] = field(default_factory=list)
+    rejected: int = 0
+    sightings: int = 0
+    spikes: int = 0
+    # per our landmark id, the dataset ids of the sightings associated with it (scoring "ours" only)
+    labels: dict[int, Counter[int]] = field(default_factory=dict)
+    dead_reckoning: DeadReckoningMap = field(default_factory=DeadReckoningMap)
+
+    def add(self, step: LandmarkStep, ms: float) -> None:
+        self.stamps_s.append(step.stamp_s)
+        self.estimate.append(step.pose)
+        self.odometry.append(step.odom_pose)
+        self.step_ms.append(ms)
+        self.rejected += step.rejected
+
+
+def build_params(args: argparse.Namespace, landmark_log: bool) -> SlamParams:
+    params = load_params(args.params) if args.params else SlamParams()
+    if landmark_log and args.params is None:
+        for assignment in LANDMARK_DEFAULTS:
+            params = params.with_override(assignment)
+    for assignment in args.param:
+        params = params.with_override(assignment)
+    return params
+
+
+def run(args: argparse.Namespace) -> int:
+    if args.backend not in LOG_BACKENDS:
+        raise ValueError(f"unknown backend {args.backend!r} (known: {', '.join(LOG_BACKENDS)})")
+    fov = check_fov(args.fov_deg) if args.fov_deg is not None else None
+    window = parse_range(args.range_m) if args.range_m is not None else None
+    if args.max_steps is not None and args.max_steps < 1:
+        raise ValueError("--max-steps: expected a positive number")
+    start = time.perf_counter()
+    reader = open_log(args.path, args.format, args.robot, args.lenient)
+    with reader:  # type: ignore[attr-defined]
+        records = list(reader.messages())
+    parse_s = time.perf_counter() - start
+    scans = sum(1 for r in records if isinstance(r, Scan))
+    sightings = [r for r in records if isinstance(r, LandmarkSighting)]
+    if not scans and not sightings:
+        raise ValueError(f"{args.path}: no scans and no landmark sightings in the log")
+    landmark_log = not scans
+    if landmark_log and (fov is not None or window is not None):
+        raise ValueError("--fov-deg / --range-m crop laser scans; this log has landmark sightings only")
+    has_ids = bool(sightings) and all(s.landmark_id >= 0 for s in sightings)
+    association = args.association or ("ids" if has_ids else "ours")
+    params = build_params(args, landmark_log)
+    total = scans or _groups(sightings)
+    if args.max_steps is not None:
+        total = min(total, args.max_steps)
+    progress = None if args.quiet or not sys.stderr.isatty() else _progress_bar
+    slam_start = time.perf_counter()
+    if landmark_log:
+        state, run_ = _run_sightings(records, association, params, total, progress)
+    else:
+        state, run_ = _run_scans(records, params, fov, window, total, progress)
+    slam_s = time.perf_counter() - slam_start
+    if progress is not None:
+        print(file=sys.stderr)
+    truth = tuple(getattr(reader, "truth", ()))
+    summary = _summary(args, reader, run_, state, truth, association if landmark_log else None,
+                       parse_s, slam_s, time.perf_counter() - start, fov, window)
+    _write(args.out, run_, state, summary)
+    keys = ("frames", "landmarks", "wall_s", "landmark_rmse_m")
+    print(json.dumps({k: summary[k] for k in keys if k in summary}))
+    return 0
+
+
+def _groups(sightings: list[LandmarkSighting]) -> int:
+    return len({s.stamp_s for s in sightings})
+
+
+def _run_scans(records: Iterable[LogRecord], params: SlamParams, fov: float | None,
+               window: tuple[float, float] | None, total: int, progress: Any) -> tuple[SlamState, LogRun]:
+    state, run_ = SlamState(), LogRun()
+    mount = Pose2D(0.0, 0.0, 0.0)
+    odom: OdomDelta | None = None
+    for record in records:
+        if isinstance(record, OdomDelta):
+            odom = record if odom is None else odom.combined(record)
+        elif isinstance(record, LaserMount):
+            mount = record.pose
+        elif isinstance(record, Scan):
+            scan = crop_scan(record, fov, window) if fov is not None or window is not None else record
+            t0 = time.perf_counter()
+            state, result = step_scan(state, odom or OdomDelta(scan.stamp_s, 0.0, 0.0, 0.0), scan, mount, params)
+            odom = None
+            run_.add(result.step, 1e3 * (time.perf_counter() - t0))
+            run_.spikes += int(result.spikes.columns.size)
+            if progress is not None and len(run_.stamps_s) % 50 == 0:
+                progress(len(run_.stamps_s), total)
+            if len(run_.stamps_s) >= total:
+                break
+    return state, run_
+
+
+def _run_sightings(records: list[LogRecord], association: str, params: SlamParams, total: int,
+                   progress: Any) -> tuple[SlamState, LogRun]:
+    state, run_ = SlamState(), LogRun()
+    odom: OdomDelta | None = None
+    batch: list[LandmarkSighting] = []
+
+    def flush() -> None:
+        nonlocal state, odom, batch
+        if not batch:
+            return
+        t0 = time.perf_counter()
+        if odom is not None:
+            state = predict(state, odom, params)
+            odom = None
+        ids = [s.landmark_id for s in batch]
+        ranges = np.array([s.range_m for s in batch])
+        bearings = np.array([s.bearing_rad for s in batch])
+        state, step = observe(state, batch[0].stamp_s, ids if association == "ids" else None,
+                              ranges, bearings, association, params)
+        run_.add(step, 1e3 * (time.perf_counter() - t0))
+        run_.sightings += len(batch)
+        if association == "ours":
+            for view, lid in zip(step.observations, ids, strict=True):
+                if view.landmark_id >= 0 and lid >= 0:
+                    run_.labels.setdefault(view.landmark_id, Counter())[lid] += 1
+        if all(i >= 0 for i in ids):
+            run_.dead_reckoning = run_.dead_reckoning.add(step.odom_pose, ids, ranges, bearings)
+        batch = []
+        if progress is not None and len(run_.stamps_s) % 200 == 0:
+            progress(len(run_.stamps_s), total)
+
+    for record in records:
+        if len(run_.stamps_s) >= total:
+            break
+        if isinstance(record, LandmarkSighting):
+            if batch and record.stamp_s != batch[0].stamp_s:
+                flush()
+            batch.append(record)
+        elif isinstance(record, OdomDelta):
+            flush()
+            odom = record if odom is None else odom.combined(record)
+    if len(run_.stamps_s) < total:
+        flush()
+    return state, run_
+
+
+def landmark_rmse(state: SlamState, run_: LogRun, truth: tuple[LandmarkTruth, ...],
+                  association: str) -> dict[str, Any]:
+    """RMSE after a rigid 2D alignment, of the SLAM landmarks and of the dead-reckoning ones.
+
+    With our association a SLAM landmark is scored against the surveyed
+    landmark whose id most of its associated sightings carried; duplicates
+    of one landmark all count, landmarks never re-associated are left out
+    (and counted).
+    """
+    surveyed = {t.landmark_id: (t.x_m, t.y_m) for t in truth}
+    est: list[tuple[float, float]] = []
+    ids: list[int] = []
+    unlabelled = 0
+    for lm in landmarks_of(state):
+        lid = lm.landmark_id
+        if association == "ours":
+            counts = run_.labels.get(lm.landmark_id)
+            lid = counts.most_common(1)[0][0] if counts else -1
+        if lid in surveyed:
+            est.append((lm.x_m, lm.y_m))
+            ids.append(lid)
+        else:
+            unlabelled += 1
+    odom_map = run_.dead_reckoning.positions()
+    odom_ids = [i for i in sorted(odom_map) if i in surveyed]
+    slam_xy = np.array(est).reshape(-1, 2)
+    odom_xy = np.array([odom_map[i] for i in odom_ids]).reshape(-1, 2)
+    repairs = id_repairs(slam_xy, ids, surveyed) if association == "ids" else {}
+    if repairs:
+        log.warning("the map places these landmarks at each other's surveyed position; scored with the ids "
+                    "repaired (log id: surveyed id): %s", repairs)
+    return {"landmark_rmse_m": {"slam": _round(score_by_id(slam_xy, ids, surveyed, repairs)),
+                                "odom": _round(score_by_id(odom_xy, odom_ids, surveyed, repairs))},
+            "landmark_rmse_unrepaired_m": {"slam": _round(score_by_id(slam_xy, ids, surveyed)),
+                                           "odom": _round(score_by_id(odom_xy, odom_ids, surveyed))},
+            "landmark_id_repairs": {str(k): v for k, v in repairs.items()},
+            "landmarks_scored": len(est), "landmarks_unscored": unlabelled,
+            "landmarks_surveyed_seen": len(odom_ids)}
+
+
+def _round(value: float) -> float:
+    return round(value, 4) if math.isfinite(value) else value
+
+
+def _summary(args: argparse.Namespace, reader: Any, run_: LogRun, state: SlamState,
+             truth: tuple[LandmarkTruth, ...], association: str | None, parse_s: float, slam_s: float,
+             wall_s: float, fov: float | None, window: tuple[float, float] | None) -> dict[str, Any]:
+    nan_pair = {"odom": math.nan, "slam": math.nan}
+    out: dict[str, Any] = {
+        "frames": len(run_.stamps_s),
+        "wall_s": round(wall_s, 3),
+        "parse_s": round(parse_s, 3),
+        "slam_s": round(slam_s, 3),
+        "landmarks": len(state.meta),
+        # No pose ground truth in these logs: score trajectories with `slamdesk relations`.
+        "ate_rmse_m": nan_pair, "heading_err_pct": dict(nan_pair), "nees_mean": math.nan,
+        "median_ms": {"step_ms": float(np.median(run_.step_ms)) if run_.step_ms else math.nan},
+        "log": str(args.path), "format": type(reader).__name__, "robot": args.robot, "backend": args.backend,
+        "skipped_lines": int(reader.skipped), "ignored": dict(getattr(reader, "ignored", {})),
+        "fov_deg": fov, "range_m": list(window) if window else None,
+    }
+    if association is not None:
+        out.update({"association": association, "sightings": run_.sightings, "rejected_outliers": run_.rejected})
+        if truth:
+            out.update(landmark_rmse(state, run_, truth, association))
+    else:
+        out["spikes"] = run_.spikes
+    return out
+
+
+def _write(out_dir: Path, run_: LogRun, state: SlamState, summary: dict[str, Any]) -> None:
+    out_dir.mkdir(parents=True, exist_ok=True)
+    export.write_tum(out_dir / "trajectory_est.tum", run_.stamps_s, run_.estimate)
+    export.write_tum(out_dir / "trajectory_odom.tum", run_.stamps_s, run_.odometry)
+    export.write_landmarks_csv(out_dir / "landmarks.csv", landmarks_of(state))
+    export.write_metrics(out_dir / "metrics.json", summary)
+
+
+def _progress_bar(done: int, total: int) -> None:
+    width = 40
+    filled = width * min(done, total) // max(total, 1)
+    print(f"\r[{'#' * filled}{'.' * (width - filled)}] {done}/{total} steps", end="", file=sys.stderr)
