@@ -105,7 +105,9 @@ class DepthView(QWidget):
             self._shape = blanked.depth_m.shape
             height, width = self._shape
             self.image.setRect(0, 0, width, height)  # image coordinates stay full-resolution pixels
-            self.plot.getPlotItem().getViewBox().autoRange(padding=0.0)
+            view = self.plot.getPlotItem().getViewBox()
+            view.autoRange(padding=0.0)
+            view.disableAutoRange()  # no bounds recomputation on every new image
         self.slice_line.setValue(slice_row)
         total = blanked.human.size
         self.counts.setText(f"humans {100.0 * blanked.human.sum() / total:.1f} %   "

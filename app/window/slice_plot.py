@@ -47,7 +47,8 @@ class SlicePlot(QWidget):
         self.rejected = pg.ScatterPlotItem(size=8, pen=pg.mkPen((255, 120, 120, 120)), brush=None,
                                            name="rejected candidates")
         self.spikes = pg.ScatterPlotItem(size=11, pen=pg.mkPen("w"), brush=pg.mkBrush(255, 30, 30), name="spikes")
-        for layer in (self.fov, self.robot, self.points, self.rejected, self.spikes):
+        self.isolated = pg.ScatterPlotItem(size=4, pen=None, brush=pg.mkBrush(90, 170, 255))
+        for layer in (self.fov, self.robot, self.points, self.isolated, self.rejected, self.spikes):
             item.addItem(layer)
         rx, ry = geometry.robot_marker(Pose2D(0.0, 0.0, 0.0), 0.3)
         self.robot.setData(ry, rx)  # plotted as (y, x): forward is up
@@ -71,6 +72,10 @@ class SlicePlot(QWidget):
 
     def draw(self, sliced: SlicePoints, found: Spikes) -> None:
         x, y = np.asarray(sliced.x_m), np.asarray(sliced.y_m)
-        self.points.setData(y, x, connect=surface_links(x, y))
+        links = surface_links(x, y)
+        self.points.setData(y, x, connect=links)
+        # Points joined to neither neighbour (a chair leg one pixel wide) would vanish from the line.
+        alone = np.isfinite(x) & ~links & ~np.concatenate([[False], links[:-1]])
+        self.isolated.setData(x=y[alone], y=x[alone])
         self.spikes.setData(x=np.asarray(found.y_m), y=np.asarray(found.x_m))
         self.rejected.setData(x=np.asarray(found.rejected_y_m), y=np.asarray(found.rejected_x_m))
