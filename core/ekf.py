@@ -81,7 +81,8 @@ def motion_jacobians(pose: Matrix, odom: OdomDelta) -> tuple[Matrix, Matrix]:
 def odometry_noise(odom: OdomDelta, params: EkfParams) -> Matrix:
     """Covariance of (dx, dy, dyaw): proportional to distance driven and angle turned."""
     distance = math.hypot(odom.dx_m, odom.dy_m)
-    sigma_xy = params.sigma_dist_per_m * distance + 1e-5
+    # A spin in place still moves the centre a little (wheel slip), hence the per-radian term.
+    sigma_xy = params.sigma_dist_per_m * distance + params.sigma_xy_per_rad * abs(odom.dyaw_rad) + 1e-5
     sigma_yaw = params.sigma_yaw_per_rad * abs(odom.dyaw_rad) + params.sigma_yaw_per_m * distance + 1e-5
     return np.diag([sigma_xy**2, sigma_xy**2, sigma_yaw**2])
 
