@@ -297,9 +297,9 @@ def _classify(lifted: _Lifted, model: PeopleModel, params: PeopleParams) -> tupl
     y0, y1 = max(0, int(iy.min()) - pad), min(n, int(iy.max()) + pad + 1)
     x0, x1 = max(0, int(ix.min()) - pad), min(n, int(ix.max()) + pad + 1)
     window = model.evidence[y0:y1, x0:x1]
-    static = (window >= params.static_above).astype(np.uint8)
+    static: NDArray[np.uint8] = (window >= params.static_above).astype(np.uint8)
     if pad > 0:
-        static = cv2.dilate(static, np.ones((2 * pad + 1, 2 * pad + 1), dtype=np.uint8))
+        static = np.asarray(cv2.dilate(static, np.ones((2 * pad + 1, 2 * pad + 1), dtype=np.uint8)))
     ly, lx = iy - y0, ix - x0
     is_static = static[ly, lx].astype(bool)
     is_dynamic = (window[ly, lx] <= params.dynamic_below) & ~is_static
@@ -402,8 +402,8 @@ def _paint(mask: BoolImage, depth_mm: NDArray[np.uint16], k: Intrinsics, camera_
     sub = cv2.dilate(sub, np.ones((3, 3), dtype=np.uint8))
     fr0, fc0 = r0 * s, c0 * s
     fr1, fc1 = min(k.height_px, r1 * s), min(k.width_px, c1 * s)
-    near = cv2.resize(sub, (sub.shape[1] * s, sub.shape[0] * s), interpolation=cv2.INTER_NEAREST)
-    near = near[: fr1 - fr0, : fc1 - fc0].astype(bool)
+    grown = np.asarray(cv2.resize(sub, (sub.shape[1] * s, sub.shape[0] * s), interpolation=cv2.INTER_NEAREST))
+    near: BoolImage = grown[: fr1 - fr0, : fc1 - fc0].astype(bool)
     tol = params.depth_tolerance_m
     lo_mm, hi_mm = 1000.0 * (comp.z_lo_m - tol), 1000.0 * (comp.z_hi_m + tol)
     patch = depth_mm[fr0:fr1, fc0:fc1]
@@ -420,31 +420,27 @@ def _updated_evidence(lifted: _Lifted, model: PeopleModel, pose: Pose2D, params:
     """The model's grid with this frame's occupied points and free rays added (a new array)."""
     evidence = model.evidence.copy()
     flat = evidence.reshape(-1)
-    step = np.zeros(flat.size, dtype=np.int8)
-    step[_free_cells(lifted, model, pose, params)] = -1
-    step[lifted.cell[lifted.cell >= 0]] = 1  # hit this frame wins over passed through (a thin leg beside a ray)
-    touched = np.flatnonzero(step)
     clamp = params.evidence_clamp
-    flat[touched] = np.clip(flat[touched].astype(np.int16) + step[touched], -clamp, clamp).astype(np.int8)
+    occupied = lifted.cell[lifted.cell >= 0]
+    before = flat[occupied].astype(np.int16)
+    free = _free_cells(lifted, model, pose, params)
+    # Repeated indices write the same value, so each cell moves by one step per frame however many rays hit it.
+    flat[free] = np.maximum(flat[free].astype(np.int16) - 1, -clamp).astype(np.int8)
+    flat[occupied] = np.minimum(before + 1, clamp).astype(np.int8)  # a hit wins over a ray passing beside it
     return evidence
 
 
 def _free_cells(lifted: _Lifted, model: PeopleModel, pose: Pose2D, params: PeopleParams) -> NDArray[np.int64]:
-    """Cells that each column's ray crossed before its nearest solid point (or its farthest floor point)."""
+    """Cells that a column's rays crossed low enough to show that no person stands there."""
     # Every ray of a column shares its floor-plane direction. A ray that crossed a cell below a person's
     # least height shows no person stands there, so the column is free up to its farthest such ray.
     reach = (np.where(lifted.z_m > 0, np.minimum(lifted.z_m, lifted.ray_limit_m[:, None]), np.float32(0.0))
              .max(axis=0) - np.float32(params.free_margin_m))
-    step = 0.5 * model.cell_m
-    t = np.arange(0.3, params.max_range_m, step, dtype=np.float32)
-    cols_lat = lifted.column_lateral
-    use = t[:, None] < reach[None, :]
-    tt = np.broadcast_to(t[:, None], use.shape)[use]
-    ll = np.broadcast_to(cols_lat[None, :], use.shape)[use]
+    t = np.arange(0.3, params.max_range_m, 0.75 * model.cell_m, dtype=np.float32)[:, None]
     c, sn = np.float32(math.cos(pose.yaw_rad)), np.float32(math.sin(pose.yaw_rad))
-    wx = np.float32(pose.x_m) + tt * (c - sn * ll)
-    wy = np.float32(pose.y_m) + tt * (sn + c * ll)
-    cells = _cells(wx, wy, model)
+    lat = lifted.column_lateral[None, :]
+    cells = _cells(np.float32(pose.x_m) + t * (c - sn * lat), np.float32(pose.y_m) + t * (sn + c * lat), model)
+    cells[t >= reach[None, :]] = -1
     return cells[cells >= 0]
 
 
