@@ -102,7 +102,13 @@ class SessionRecorder:
 
     @property
     def recorded_frames(self) -> int:
+        """Frames offered to `record_frame` so far (written, queued or dropped)."""
         return self._frames
+
+    @property
+    def queued_frames(self) -> int:
+        """Depth images waiting for the writer (the backlog a status bar can show)."""
+        return self._images_queued
 
     @property
     def bytes_written(self) -> int:

@@ -1,0 +1,113 @@
+"""`slamdesk replay FILE.mcap`: a recorded session through the pipeline, with its recorded parameters.
+
+The outputs are those of `slamdesk sim`. `--params` / `--param` re-tune the run
+on the same data; without them the parameters recorded in the session are used,
+so a replay of a simulator recording repeats the live run's figures.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+import time
+from collections.abc import Callable, Iterator
+from pathlib import Path
+from typing import Any
+
+from app.headless import FrameInput, run_stream, summarise, write_outputs
+from core.params import SlamParams, load_params
+from drivers.session import SessionDamagedError, SessionReader, open_session, topics
+
+SUMMARY_KEYS = ("frames", "ate_rmse_m", "heading_err_pct", "landmarks", "nees_mean")
+
+
+def add_arguments(parser: argparse.ArgumentParser) -> None:
+    parser.add_argument("session", type=Path, help="session file (.mcap) recorded by SlamDesk")
+    parser.add_argument("--out", type=Path, default=Path("runs/replay"), help="output directory")
+    parser.add_argument("--params", type=Path, default=None,
+                        help="parameter TOML file instead of the parameters recorded in the session")
+    parser.add_argument("--param", action="append", default=[], metavar="SECTION.NAME=VALUE",
+                        help="override one parameter (repeatable), on top of the recorded ones or --params")
+    parser.add_argument("--backend", default=None, help="SLAM backend (default: the one recorded in the session)")
+    parser.add_argument("--start", type=float, default=0.0, metavar="SECONDS",
+                        help="start this many seconds into the session")
+    parser.add_argument("--quiet", action="store_true", help="no progress bar")
+
+
+def build_params(args: argparse.Namespace, session: SessionReader) -> SlamParams:
+    params = load_params(args.params) if args.params else session.params
+    for assignment in args.param:
+        params = params.with_override(assignment)
+    if args.backend is not None:
+        from app.headless import with_backend  # type: ignore[attr-defined]  # added with the lines backend
+
+        params = with_backend(params, args.backend)
+    return params
+
+
+def run(args: argparse.Namespace) -> int:
+    with open_session(args.session) as session:
+        params = build_params(args, session)
+        damage: list[SessionDamagedError] = []
+        total = _frame_total(session) if args.start <= 0 else None
+        show = not args.quiet and sys.stderr.isatty()
+        progress = _progress_bar(total is not None) if show else None
+        start = time.perf_counter()
+        record, state = run_stream(_inputs(session, args.start, damage), params, total, progress)
+        wall = time.perf_counter() - start
+        if progress is not None:
+            print(file=sys.stderr)
+        summary = summarise(record, state, wall, _extra(args, session, params, damage), session.truth_landmarks_xy_m)
+        write_outputs(args.out, record, state, summary)
+        print(json.dumps({k: summary[k] for k in SUMMARY_KEYS}))
+        if damage:
+            raise ValueError(f"{damage[0]} (replayed the {summary['frames']} frames before it; outputs in {args.out})")
+        if not session.complete:
+            reason = f": {session.damage}" if session.damage else ""
+            print(f"slamdesk: warning: {args.session}: unfinished recording{reason}; replayed the "
+                  f"{summary['frames']} frames up to its last whole chunk", file=sys.stderr)
+    return 0
+
+
+def _inputs(session: SessionReader, start_s: float, damage: list[SessionDamagedError]) -> Iterator[FrameInput]:
+    """The session's frames as pipeline inputs; a damaged chunk ends them and is kept for the report."""
+    try:
+        for item in session.frames(start_s):
+            yield FrameInput(item.frame, item.odom, item.intrinsics, item.truth)
+    except SessionDamagedError as error:
+        damage.append(error)
+
+
+def _frame_total(session: SessionReader) -> int | None:
+    """Frames with a depth image, from the file's statistics (None when it has none: no scan for a bar)."""
+    if not session.complete:
+        return None
+    counts = {t.name: t.count for t in session.topics()}
+    return counts.get(topics.DEPTH.name)
+
+
+def _extra(args: argparse.Namespace, session: SessionReader, params: SlamParams,
+           damage: list[SessionDamagedError]) -> dict[str, Any]:
+    recorded = session.metadata
+    extra: dict[str, Any] = {k: v for k, v in recorded.items() if isinstance(v, str | int | float | bool)}
+    extra.update({
+        "session": str(args.session), "source": session.source, "recorded_with": session.app_version,
+        "params": "recorded" if params == session.params else "overridden",
+        "overrides": list(args.param) + ([f"--params {args.params}"] if args.params else []),
+        "start_s": args.start, "session_complete": session.complete,
+        "session_damage": str(damage[0]) if damage else session.damage,
+    })
+    return extra
+
+
+def _progress_bar(total_known: bool) -> Callable[[int, int], None]:
+    def show(done: int, total: int) -> None:
+        if not total_known:  # an unfinished file has no statistics: count without a bar
+            print(f"\r{done} frames", end="", file=sys.stderr)
+            return
+        width = 40
+        filled = width * min(done, total) // max(total, 1)
+        print(f"\r[{'#' * filled}{'.' * (width - filled)}] {done}/{total} frames", end="", file=sys.stderr)
+
+    return show
