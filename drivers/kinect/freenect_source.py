@@ -21,7 +21,7 @@ from typing import Any
 import numpy as np
 
 from core.records import DepthFrame, Intrinsics, frozen_array
-from drivers.kinect.errors import KinectUnavailable
+from drivers.kinect.errors import KinectError, KinectStalled, KinectUnavailable
 from drivers.kinect.grabber import FrameGrabber, call_with_timeout
 from drivers.kinect.source import DEFAULT_STALL_S, KINECT_V1_INTRINSICS, KinectSource
 
@@ -69,9 +69,12 @@ class FreenectSource(KinectSource):
         self._grabber = grabber
         try:
             first = grabber.next_frame(self._first_frame_s)
-        except Exception as error:
+        except KinectStalled as error:
             self._shutdown()
             raise KinectUnavailable(f"freenect: {NO_DEVICE_HINT} ({error})") from error
+        except KinectError as error:
+            self._shutdown()
+            raise KinectUnavailable(str(error)) from error
         log.info("freenect: first frame %dx%d", first.depth_mm.shape[1], first.depth_mm.shape[0])
         self._pending = first
 
