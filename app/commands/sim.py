@@ -57,6 +57,7 @@ def run(args: argparse.Namespace) -> int:
         "world": world.name, "drive": script.name, "seed": args.seed, "backend": args.backend,
         "seconds": seconds, "path_length_m": round(script.path_length_m, 3),
         "link": "direct" if args.direct else "serial",
+        "bump_frames": lab.bump_frames,
     }, world.spike_truth_xy_m)
     write_outputs(args.out, record, state, summary)
     if progress is not None:

@@ -90,6 +90,7 @@ class SimLab:
         self.kinect = SimKinect(world, camera_rng, kinect)
         self.link: RobotLink = (link_factory or DirectLink)(world, body_rng, profile)
         self.time_s = 0.0
+        self.bump_frames = 0  # frames in which the robot was pressed against something
 
     @property
     def intrinsics(self) -> Intrinsics:
@@ -102,6 +103,8 @@ class SimLab:
         odom = self.link.advance(FRAME_DT_S)
         self.time_s += FRAME_DT_S
         pose = self.link.body.pose
+        if self.link.body.bump.left or self.link.body.bump.right:
+            self.bump_frames += 1
         raw, _ = self.kinect.render(pose, self.time_s)
         frame = DepthFrame.from_sdk(self.time_s, raw)
         truth = Truth(self.time_s, pose, self.world.people_at(self.time_s))
