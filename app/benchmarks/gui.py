@@ -3,6 +3,12 @@
 gui_fps: redraws per second of the window's ~30 Hz redraw timer (target >= 25).
 gui_max_stall_ms: the longest gap between two firings of a 10 ms heartbeat
 QTimer on the GUI thread (target <= 50), i.e. the worst the GUI froze.
+gui_p99_stall_ms: the 99th percentile of those gaps (one bad hiccup vs a sluggish GUI).
+gui_cpu_ms_per_redraw: CPU time of the GUI thread per redraw (drawing, painting, the
+heartbeat itself): unlike the two above it hardly depends on how busy the machine is,
+so it is the figure to compare GUI changes by. worker_fps: frames the worker processed
+per second. load_1min: the machine's load average at the end (os.getloadavg), because
+fps and stalls on a loaded machine say more about the machine than about the GUI.
 """
 
 from __future__ import annotations
@@ -18,7 +24,7 @@ MEASURE_S = 5.0
 HEARTBEAT_MS = 10
 
 
-def run(measure_s: float = MEASURE_S) -> dict[str, float]:
+def run(measure_s: float = MEASURE_S, world: str = "lab") -> dict[str, float]:
     if not (os.environ.get("DISPLAY") or os.environ.get("WAYLAND_DISPLAY")):
         os.environ.setdefault("QT_QPA_PLATFORM", "offscreen")
     from PySide6.QtCore import QSettings, Qt, QTimer
@@ -34,8 +40,8 @@ def run(measure_s: float = MEASURE_S) -> dict[str, float]:
         window = MainWindow(settings, tick_interval_ms=33)
         window.resize(1600, 1000)
         window.show()
-        window.connect_source(ConnectChoice("sim", "lab", 1))
-        window.session.send_autopilot(load_drive("loop"))  # moving, so the map keeps changing
+        window.connect_source(ConnectChoice("sim", world, 1))
+        window.session.send_autopilot(load_drive("loop", world))  # moving, so the map keeps changing
         gaps: list[float] = []
         last = [time.perf_counter()]
 
@@ -51,14 +57,21 @@ def run(measure_s: float = MEASURE_S) -> dict[str, float]:
         _spin(WARMUP_S)
         heartbeat.start()
         last[0] = time.perf_counter()
-        redraws0, start = window.redraws, time.perf_counter()
+        redraws0, start, cpu0 = window.redraws, time.perf_counter(), time.thread_time()
+        frames0 = window.model.version
         _spin(measure_s)
         elapsed = time.perf_counter() - start
+        cpu_s = time.thread_time() - cpu0
         redraws = window.redraws - redraws0
+        frames = window.model.version - frames0
         heartbeat.stop()
         window.close()
     app.processEvents()
-    return {"gui_fps": round(redraws / elapsed, 2), "gui_max_stall_ms": round(1e3 * max(gaps, default=0.0), 2)}
+    ordered = sorted(gaps) or [0.0]
+    return {"gui_fps": round(redraws / elapsed, 2), "gui_max_stall_ms": round(1e3 * ordered[-1], 2),
+            "gui_p99_stall_ms": round(1e3 * ordered[int(0.99 * (len(ordered) - 1))], 2),
+            "gui_cpu_ms_per_redraw": round(1e3 * cpu_s / max(1, redraws), 2),
+            "worker_fps": round(frames / elapsed, 2), "load_1min": round(os.getloadavg()[0], 2)}
 
 
 def _spin(seconds: float) -> None:

@@ -23,7 +23,10 @@ def _action(window: MainWindow, text: str, slot: object, shortcut: Shortcut | No
     if shortcut is not None:
         action.setShortcut(QKeySequence(shortcut))
     action.setCheckable(checkable)
-    action.triggered.connect(slot)
+    if checkable:  # pass the new state explicitly: a bound C++ slot (QCheckBox.setChecked) gets no argument
+        action.triggered.connect(lambda checked: slot(checked))  # type: ignore[operator]
+    else:
+        action.triggered.connect(slot)
     window.addAction(action)  # shortcuts work even while a dock has focus
     return action
 
@@ -50,7 +53,11 @@ def build_menus(window: MainWindow) -> dict[str, QAction]:
                             checkable=True)
     acts["truth"].setChecked(True)
     window.map.show_truth.toggled.connect(acts["truth"].setChecked)
-    for key in ("follow", "fit", "clear", "truth"):
+    acts["grid"] = _action(window, "Show occupancy &grid", window.map.show_grid.setChecked, "G",
+                           checkable=True)
+    acts["grid"].setChecked(window.map.show_grid.isChecked())
+    window.map.show_grid.toggled.connect(acts["grid"].setChecked)
+    for key in ("follow", "fit", "clear", "truth", "grid"):
         view_menu.addAction(acts[key])
     view_menu.addSeparator()
     for dock in window.docks.values():

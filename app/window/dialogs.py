@@ -34,6 +34,10 @@ def restore_window(window: MainWindow) -> None:
         window.restoreState(state)
     window.map.follow.setChecked(_bool(s.value("view/follow", False)))
     window.map.show_truth.setChecked(_bool(s.value("view/truth", True)))
+    window.map.show_grid.setChecked(_bool(s.value("view/grid", True)))
+    opacity = s.value("view/grid_opacity")
+    if opacity is not None:
+        window.map.grid_opacity.setValue(int(opacity))  # type: ignore[call-overload]
     speed = s.value("teleop/speed_cm_s")
     if speed is not None:
         window.teleop_panel.speed.setValue(int(speed))  # type: ignore[call-overload]
@@ -45,6 +49,8 @@ def save_window(window: MainWindow) -> None:
     s.setValue("window/state", window.saveState())
     s.setValue("view/follow", window.map.follow.isChecked())
     s.setValue("view/truth", window.map.show_truth.isChecked())
+    s.setValue("view/grid", window.map.show_grid.isChecked())
+    s.setValue("view/grid_opacity", window.map.grid_opacity.value())
     s.setValue("teleop/speed_cm_s", window.teleop_panel.speed.value())
     s.sync()
 

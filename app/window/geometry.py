@@ -1,4 +1,4 @@
-"""Pure drawing geometry for the map: circles, rings, covariance ellipses, robot marker.
+"""Pure drawing geometry for the map: circles, rings, covariance ellipses, robot marker, line landmarks.
 
 Every function returns NaN-separated polylines (x, y) so one pyqtgraph curve
 draws any number of shapes with `connect="finite"` and is updated in place.
@@ -8,12 +8,14 @@ from __future__ import annotations
 
 import math
 from collections.abc import Sequence
+from typing import Any
 
 import numpy as np
 from filterpy.stats import covariance_ellipse
 from numpy.typing import NDArray
 
-from core.records import Landmark, Pose2D
+from core.lines import LineFeature
+from core.records import Landmark, LineLandmark, Pose2D
 
 FloatArray = NDArray[np.float64]
 EMPTY: tuple[FloatArray, FloatArray] = (np.zeros(0), np.zeros(0))
@@ -21,7 +23,7 @@ _SEGMENTS = 40
 _UNIT = np.exp(1j * np.linspace(0.0, 2.0 * math.pi, _SEGMENTS + 1))
 
 
-def join(shapes: Sequence[FloatArray]) -> tuple[FloatArray, FloatArray]:
+def join(shapes: Sequence[NDArray[Any]]) -> tuple[FloatArray, FloatArray]:
     """Complex-valued closed outlines joined into one NaN-separated (x, y) pair."""
     if not shapes:
         return EMPTY
@@ -97,3 +99,69 @@ def pair_lines(starts_xy: FloatArray, ends_xy: FloatArray) -> tuple[FloatArray, 
         return EMPTY
     xy = np.stack([starts, ends, np.full_like(starts, np.nan)], axis=1).reshape(-1, 2)
     return xy[:, 0].copy(), xy[:, 1].copy()
+
+
+def _line_frame(rho_m: float, alpha_rad: float) -> tuple[FloatArray, FloatArray, FloatArray]:
+    """Foot of the normal from the origin, the line's direction and its normal."""
+    normal = np.array([math.cos(alpha_rad), math.sin(alpha_rad)])
+    direction = np.array([-normal[1], normal[0]])
+    return rho_m * normal, direction, normal
+
+
+def _extent_along(lm: LineLandmark) -> tuple[float, float] | None:
+    """The seen extent as positions along the current line estimate (it may have moved since)."""
+    ends = np.array([[lm.x0_m, lm.y0_m], [lm.x1_m, lm.y1_m]])
+    if not np.all(np.isfinite(ends)) or not (math.isfinite(lm.rho_m) and math.isfinite(lm.alpha_rad)):
+        return None
+    foot, direction, _ = _line_frame(lm.rho_m, lm.alpha_rad)
+    along = (ends - foot) @ direction
+    return float(along.min()), float(along.max())
+
+
+def line_segments(lines: Sequence[LineLandmark]) -> tuple[FloatArray, FloatArray]:
+    """Each line landmark's seen extent, projected on its current (rho, alpha)."""
+    starts, ends = [], []
+    for lm in lines:
+        extent = _extent_along(lm)
+        if extent is None:
+            continue
+        foot, direction, _ = _line_frame(lm.rho_m, lm.alpha_rad)
+        starts.append(foot + extent[0] * direction)
+        ends.append(foot + extent[1] * direction)
+    return pair_lines(np.array(starts), np.array(ends))
+
+
+def line_sigma_m(lm: LineLandmark, along_m: FloatArray) -> FloatArray:
+    """Standard deviation of the line's position across itself at `along_m` from the normal's foot.
+
+    A point s along the line moves across it by s * d_alpha - d_rho, so its
+    variance is var_rho - 2 s cov_rho_alpha + s^2 var_alpha: narrowest near the
+    foot, wider where the angle's uncertainty swings the line.
+    """
+    var = lm.var_rho - 2.0 * along_m * lm.cov_rho_alpha + along_m * along_m * lm.var_alpha
+    return np.sqrt(np.maximum(var, 0.0))  # type: ignore[no-any-return]
+
+
+def line_bands(lines: Sequence[LineLandmark], deviations: float = 2.0,
+               samples: int = 9) -> tuple[FloatArray, FloatArray]:
+    """Closed outlines of +-`deviations` sigma around each segment, for a filled curve."""
+    shapes = []
+    for lm in lines:
+        extent = _extent_along(lm)
+        if extent is None or not all(math.isfinite(v) for v in (lm.var_rho, lm.cov_rho_alpha, lm.var_alpha)):
+            continue
+        foot, direction, normal = _line_frame(lm.rho_m, lm.alpha_rad)
+        along = np.linspace(extent[0], extent[1], samples)
+        half = deviations * line_sigma_m(lm, along)
+        centre = foot[None, :] + along[:, None] * direction[None, :]
+        outline = np.vstack([centre + half[:, None] * normal, (centre - half[:, None] * normal)[::-1],
+                             centre[:1] + half[0] * normal])
+        shapes.append(outline[:, 0] + 1j * outline[:, 1])
+    return join(shapes)
+
+
+def robot_segments(features: Sequence[LineFeature]) -> tuple[FloatArray, FloatArray]:
+    """Fitted slice lines in the robot frame, from their endpoints."""
+    starts = np.array([(f.x0_m, f.y0_m) for f in features]).reshape(-1, 2)
+    ends = np.array([(f.x1_m, f.y1_m) for f in features]).reshape(-1, 2)
+    return pair_lines(starts, ends)

@@ -188,7 +188,7 @@ class MainWindow(QMainWindow):
         if not self.docks["depth"].isHidden():
             self.depth_view.draw(result.blanked, result.slice.row)
         if not self.docks["slice"].isHidden():
-            self.slice_plot.draw(result.slice, result.spikes)
+            self.slice_plot.draw(result.slice, result.spikes, result.lines, result.scan)
         self.map.draw(self.model)
         self.status.show_update(update, self.gui_fps())
         self.redraws += 1
@@ -214,7 +214,7 @@ class MainWindow(QMainWindow):
         if on and self.teleop.estop:
             self.actions_by_name["autopilot"].setChecked(False)
             return
-        self.session.send_autopilot(load_drive("loop") if on else None)
+        self.session.send_autopilot(load_drive("loop", self.last_choice().world) if on else None)
 
     def set_paused(self, paused: bool) -> None:
         self.teleop.stop()

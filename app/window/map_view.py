@@ -1,22 +1,27 @@
-"""The map in the world (start) frame: landmarks, re-detection rings, gates, ellipses, trajectories.
+"""The map in the world (start) frame: grid, landmarks, line landmarks, rings, gates, ellipses, trajectories.
 
-Every layer is one pyqtgraph curve created once and updated with setData; the
-shapes come from `geometry` as NaN-separated polylines.
+Every layer is one pyqtgraph item created once and updated in place
+(setData, setImage); the shapes come from `geometry` as NaN-separated
+polylines. The occupancy grid lies under everything (`grid_layer`).
 """
 
 from __future__ import annotations
 
 import numpy as np
 import pyqtgraph as pg
-from PySide6.QtCore import Signal
-from PySide6.QtWidgets import QCheckBox, QHBoxLayout, QPushButton, QVBoxLayout, QWidget
+from PySide6.QtCore import Qt, Signal
+from PySide6.QtWidgets import QCheckBox, QHBoxLayout, QLabel, QPushButton, QSlider, QVBoxLayout, QWidget
 
 from app.window import geometry
+from app.window.grid_layer import GridLayer
 from app.window.model import SessionModel
 from app.window.records import FrameUpdate
+from core.records import LineLandmark
 
 DASH = pg.QtCore.Qt.PenStyle.DashLine
 DOT = pg.QtCore.Qt.PenStyle.DotLine
+LINE_RGB = (0, 215, 200)  # line landmarks: teal, apart from the red spikes and the blue SLAM path
+GRID_OPACITY_PERCENT = 70
 
 
 class MapView(QWidget):
@@ -39,6 +44,16 @@ class MapView(QWidget):
         self.follow.toggled.connect(self.follow_changed)
         self.reset_button = QPushButton("Fit map")
         self.reset_button.clicked.connect(self.fit)
+        self.show_grid = QCheckBox("Grid")
+        self.show_grid.setChecked(True)
+        self.show_grid.toggled.connect(self._apply_grid_visibility)
+        self.grid_opacity = QSlider(Qt.Orientation.Horizontal)
+        self.grid_opacity.setRange(0, 100)
+        self.grid_opacity.setValue(GRID_OPACITY_PERCENT)
+        self.grid_opacity.setMaximumWidth(120)
+        self.grid_opacity.setFocusPolicy(Qt.FocusPolicy.NoFocus)  # arrow keys stay with teleop
+        self.grid_opacity.setToolTip("Occupancy grid opacity")
+        self.grid_opacity.valueChanged.connect(lambda percent: self.grid.set_opacity(percent / 100.0))
         item.getViewBox().sigRangeChangedManually.connect(lambda *_: self.follow.setChecked(False))
         self._build_layout()
         item.setXRange(-1.0, 5.0)
@@ -60,6 +75,7 @@ class MapView(QWidget):
             item.addItem(d)
             return d
 
+        self.grid = GridLayer(item, z=-20, opacity=GRID_OPACITY_PERCENT / 100.0)
         self.walls = curve((110, 110, 110), 1.0, name="walls (truth)", z=-10)
         # A wide translucent underlay, so the SLAM line on top of it stays visible.
         self.truth = curve((60, 220, 90, 140), 5.0, name="ground truth", z=1)
@@ -69,16 +85,24 @@ class MapView(QWidget):
         self.links = curve((255, 255, 120, 220), 1.0, z=5)
         self.rings = curve((255, 90, 90, 150), 1.0, name="re-detections", z=6)
         self.lm_ellipses = curve((255, 140, 220), 1.0, name="2σ ellipses", z=7)
+        self.line_bands = pg.PlotCurveItem(pen=pg.mkPen((*LINE_RGB, 90), width=1.0), connect="finite",
+                                           brush=pg.mkBrush(*LINE_RGB, 55), fillLevel="enclosed",
+                                           name="line ±2σ")
+        self.line_bands.setZValue(6.5)
+        item.addItem(self.line_bands)
+        self.line_segments = curve(LINE_RGB, 3.0, name="line landmarks", z=7.5)
         self.landmarks = dots("o", 6, pg.mkBrush(255, 40, 40), None, "landmarks", 8)
         self.observations = dots("x", 8, pg.mkBrush(255, 255, 120), pg.mkPen(255, 255, 120), "observations", 9)
         self.truth_robot = curve((60, 220, 90), 1.5, z=10)
         self.robot_ellipse = curve((80, 170, 255), 1.5, DASH, z=11)
         self.robot = curve((255, 255, 255), 2.5, name="robot", z=12)
         self._drawn_lengths: dict[int, int] = {}
+        self._drawn_lines: tuple[LineLandmark, ...] = ()
 
     def _build_layout(self) -> None:
         bar = QHBoxLayout()
-        for widget in (self.follow, self.show_truth, self.reset_button):
+        for widget in (self.follow, self.show_truth, self.show_grid, QLabel("opacity"), self.grid_opacity,
+                       self.reset_button):
             bar.addWidget(widget)
         bar.addStretch(1)
         layout = QVBoxLayout(self)
@@ -90,9 +114,17 @@ class MapView(QWidget):
         for layer in (self.walls, self.truth, self.truth_robot):
             layer.setVisible(visible)
 
+    def _apply_grid_visibility(self, visible: bool) -> None:
+        self.grid.set_visible(visible)
+        self.grid_opacity.setEnabled(visible)
+
     def clear(self) -> None:
         """Forget what was drawn (a new session starts)."""
         self._drawn_lengths.clear()
+        self.grid.clear()
+        self._drawn_lines = ()
+        for layer in (self.line_segments, self.line_bands):
+            layer.setData([], [])
 
     def set_outline(self, outline_xy: np.ndarray | None) -> None:
         if outline_xy is None:
@@ -116,7 +148,9 @@ class MapView(QWidget):
                 self._drawn_lengths[id(layer)] = len(trajectory)
                 xy = trajectory.xy
                 layer.setData(xy[:, 0], xy[:, 1])
+        self.grid.draw(update.result.grid)
         self._draw_landmarks(update)
+        self._draw_lines(update)
         self._draw_robot(update)
         if self.follow.isChecked():
             self._centre_on(update.result.pose.x_m, update.result.pose.y_m)
@@ -135,6 +169,14 @@ class MapView(QWidget):
         matched = [(o.x_m, o.y_m, *where[o.landmark_id]) for o in obs if o.landmark_id in where]
         pairs = np.array(matched).reshape(-1, 4)
         self.links.setData(*geometry.pair_lines(pairs[:, :2], pairs[:, 2:]), connect="finite")
+
+    def _draw_lines(self, update: FrameUpdate) -> None:
+        lines = update.result.line_landmarks
+        if lines == self._drawn_lines:  # frozen records: equal when the filter did not touch them
+            return
+        self._drawn_lines = lines
+        self.line_segments.setData(*geometry.line_segments(lines), connect="finite")
+        self.line_bands.setData(*geometry.line_bands(lines), connect="finite")
 
     def _draw_robot(self, update: FrameUpdate) -> None:
         pose = update.result.pose

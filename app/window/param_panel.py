@@ -28,8 +28,9 @@ from app.window.param_editors import FieldEditor
 from core.params import SECTIONS, SlamParams, field_specs, load_params, params_to_toml
 
 log = logging.getLogger(__name__)
-TITLES = {"depth": "Depth and slice", "spikes": "Spike landmarks", "association": "Association",
-          "ekf": "EKF noise"}
+TITLES = {"depth": "Depth, slice and band", "spikes": "Spike landmarks", "association": "Association",
+          "ekf": "EKF noise", "lines": "Line landmarks (RANSAC)", "frontend": "Front end",
+          "grid": "Occupancy grid"}
 
 
 class ParamPanel(QWidget):

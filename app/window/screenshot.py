@@ -20,7 +20,7 @@ log = logging.getLogger(__name__)
 def render_after(scratch: Path, out: Path, seconds: float, world: str, seed: int, drive: str,
                  params: object, size: tuple[int, int] = (1600, 1000)) -> tuple[bool, str]:
     """Run as fast as the simulator allows (tick interval 0) and save the window; (ok, reason)."""
-    script = load_drive(drive)
+    script = load_drive(drive, world)  # the world's own script (the lab's loop leaves smaller rooms)
     settings = QSettings(str(scratch / "settings.ini"), QSettings.Format.IniFormat)
     window = MainWindow(settings, params if isinstance(params, SlamParams) else None, tick_interval_ms=0)
     window.resize(*size)

@@ -1,4 +1,4 @@
-"""The current slice seen from above in the robot frame, with detected and rejected spikes.
+"""The current slice seen from above in the robot frame: spikes, fitted lines and the band pseudo-scan.
 
 Forward (x) points up and left (y) points left, as the operator sees the depth
 image, so the slice and the image match left for left.
@@ -10,13 +10,15 @@ import math
 
 import numpy as np
 import pyqtgraph as pg
-from PySide6.QtWidgets import QVBoxLayout, QWidget
+from PySide6.QtWidgets import QCheckBox, QHBoxLayout, QVBoxLayout, QWidget
 
 from app.window import geometry
 from core.depth import SlicePoints, column_lateral
-from core.records import Intrinsics, Pose2D
+from core.lines import Lines
+from core.records import Intrinsics, Pose2D, Scan
 from core.spikes import Spikes
 
+LINE_RGB = (0, 215, 200)  # the map's line-landmark colour
 JUMP_M = 0.15  # neighbouring pixels farther apart than this are different surfaces
 
 
@@ -48,16 +50,34 @@ class SlicePlot(QWidget):
                                            name="rejected candidates")
         self.spikes = pg.ScatterPlotItem(size=11, pen=pg.mkPen("w"), brush=pg.mkBrush(255, 30, 30), name="spikes")
         self.isolated = pg.ScatterPlotItem(size=4, pen=None, brush=pg.mkBrush(90, 170, 255))
-        for layer in (self.fov, self.robot, self.points, self.isolated, self.rejected, self.spikes):
+        # The band scan: many points, drawn as one cheap curve of dots-as-segments would be costlier;
+        # a scatter without outlines (pen None) and pxMode squares is the fastest pyqtgraph point item.
+        self.band = pg.ScatterPlotItem(size=2, pen=None, brush=pg.mkBrush(200, 200, 200, 90), symbol="s",
+                                       name="band scan")
+        self.lines = pg.PlotCurveItem(pen=pg.mkPen(LINE_RGB, width=3), connect="finite", name="fitted lines")
+        for layer in (self.fov, self.robot, self.band, self.points, self.isolated, self.lines, self.rejected,
+                      self.spikes):
             item.addItem(layer)
         rx, ry = geometry.robot_marker(Pose2D(0.0, 0.0, 0.0), 0.3)
         self.robot.setData(ry, rx)  # plotted as (y, x): forward is up
         item.setXRange(-2.5, 2.5)
         item.setYRange(-0.3, 4.5)
+        self.show_band = QCheckBox("Band scan (grey)")
+        self.show_band.setChecked(True)
+        self.show_band.toggled.connect(self.band.setVisible)
+        self.show_lines = QCheckBox("Fitted lines")
+        self.show_lines.setChecked(True)
+        self.show_lines.toggled.connect(self.lines.setVisible)
+        toggles = QHBoxLayout()
+        for box in (self.show_lines, self.show_band):
+            toggles.addWidget(box)
+        toggles.addStretch(1)
         layout = QVBoxLayout(self)
         layout.setContentsMargins(2, 2, 2, 2)
-        layout.addWidget(self.plot)
+        layout.addLayout(toggles)
+        layout.addWidget(self.plot, 1)
         self._fov_for: Intrinsics | None = None
+        self._band_for: Scan | None = None
 
     def set_field_of_view(self, intrinsics: Intrinsics, range_m: float = 4.5) -> None:
         if intrinsics == self._fov_for:
@@ -70,7 +90,7 @@ class SlicePlot(QWidget):
         self.fov.setData(y, x)
         self._fov_for = intrinsics
 
-    def draw(self, sliced: SlicePoints, found: Spikes) -> None:
+    def draw(self, sliced: SlicePoints, found: Spikes, lines: Lines | None = None, scan: Scan | None = None) -> None:
         x, y = np.asarray(sliced.x_m), np.asarray(sliced.y_m)
         links = surface_links(x, y)
         self.points.setData(y, x, connect=links)
@@ -79,3 +99,18 @@ class SlicePlot(QWidget):
         self.isolated.setData(x=y[alone], y=x[alone])
         self.spikes.setData(x=np.asarray(found.y_m), y=np.asarray(found.x_m))
         self.rejected.setData(x=np.asarray(found.rejected_y_m), y=np.asarray(found.rejected_x_m))
+        lx, ly = geometry.robot_segments(lines.features if lines is not None else ())
+        self.lines.setData(ly, lx, connect="finite")
+        self._draw_band(scan)
+
+    def _draw_band(self, scan: Scan | None) -> None:
+        if scan is self._band_for or not self.band.isVisible():
+            return
+        self._band_for = scan
+        if scan is None:
+            self.band.setData(x=[], y=[])
+            return
+        ranges = np.asarray(scan.ranges_m)
+        hit = np.isfinite(ranges)
+        angles = np.asarray(scan.angles_rad)[hit]
+        self.band.setData(x=ranges[hit] * np.sin(angles), y=ranges[hit] * np.cos(angles))

@@ -12,6 +12,10 @@ LINK_COLOURS = {Link.RUNNING: "#2e9d4a", Link.CONNECTING: "#c9a100", Link.PAUSED
                 Link.ERROR: "#d02020", Link.CLOSED: "#777777"}
 
 
+def landmark_count(spikes: int, lines: int) -> str:
+    return f"landmarks {spikes} + {lines} line{'' if lines == 1 else 's'}"
+
+
 class StatusBar(QStatusBar):
     def __init__(self, parent: QWidget | None = None) -> None:
         super().__init__(parent)
@@ -19,11 +23,11 @@ class StatusBar(QStatusBar):
         self.link = QLabel()
         self.rate = QLabel("– fps")
         self.step_time = QLabel("step – ms")
-        self.landmarks = QLabel("0 landmarks")
+        self.landmarks = QLabel(landmark_count(0, 0))
         self.command = QLabel("v 0.00 ω 0.00")
         self.warning = QLabel("")
         self.warning.setStyleSheet("color: #d08000;")
-        widths = ((self.rate, 190), (self.step_time, 100), (self.landmarks, 110), (self.command, 300))
+        widths = ((self.rate, 190), (self.step_time, 100), (self.landmarks, 170), (self.command, 300))
         for label, width in widths:
             label.setMinimumWidth(width)  # fixed room: changing text must not relayout the bar 30 times a second
         for label in (self.source, self.link, self.rate, self.step_time, self.landmarks, self.command):
@@ -48,6 +52,6 @@ class StatusBar(QStatusBar):
         result = update.result
         self.rate.setText(f"{update.frame_rate_hz:4.1f} fps (view {gui_fps:4.1f})")
         self.step_time.setText(f"step {result.timings_ms.get('pipeline_ms', float('nan')):5.1f} ms")
-        self.landmarks.setText(f"{len(result.landmarks)} landmarks")
+        self.landmarks.setText(landmark_count(len(result.landmarks), len(result.line_landmarks)))
         v, omega = update.command
         self.command.setText(f"v {v:+.2f} m/s ω {omega:+.2f} rad/s  t {update.sim_time_s:6.1f} s")

@@ -32,14 +32,14 @@ def make_window(qtbot, settings: QSettings) -> Iterator[WindowFactory]:  # type:
     """Builds windows on the temporary settings; every one is closed (robot stopped) afterwards."""
     made: list[MainWindow] = []
 
-    def build(sources: SourceChooser = default_sources, connect: bool = True) -> MainWindow:
+    def build(sources: SourceChooser = default_sources, connect: bool = True, world: str = "lab") -> MainWindow:
         window = MainWindow(settings, tick_interval_ms=FAST_TICK_MS, sources=sources)
         qtbot.addWidget(window)
         window.show()
         made.append(window)
         if connect:
             with qtbot.waitSignal(window.session.update_ready, timeout=10_000):
-                window.connect_source(ConnectChoice("sim", "lab", 1))
+                window.connect_source(ConnectChoice("sim", world, 1))
         return window
 
     yield build
