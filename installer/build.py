@@ -52,6 +52,19 @@ def run_pyinstaller(dist: Path, work: Path, clean: bool) -> None:
     subprocess.run(command, check=True, cwd=layout.ROOT)
 
 
+def strip_libpython(bundle: Path) -> None:
+    """Drop debug symbols from libpython on Linux: pyenv builds carry about 17 MB of them.
+
+    Only libpython: stripping the wheels' own libraries (patchelf-edited by auditwheel) can break them.
+    """
+    strip = shutil.which("strip")
+    if not sys.platform.startswith("linux") or strip is None:
+        return
+    for lib in (bundle / layout.CONTENTS_DIR).glob("libpython3*.so*"):
+        if lib.is_file() and not lib.is_symlink():
+            subprocess.run([strip, "--strip-debug", str(lib)], check=False)
+
+
 def check_bundle(bundle: Path, platform: str = sys.platform) -> list[str]:
     """Problems with a built bundle: missing files, or over the size limit."""
     problems = [f"missing {name}" for name in layout.expected_files(platform) if not (bundle / name).exists()]
@@ -87,6 +100,7 @@ def main(argv: list[str] | None = None) -> int:
     started = time.perf_counter()
     run_pyinstaller(args.dist, args.work, args.clean)
     bundle = args.dist / layout.BUNDLE_NAME
+    strip_libpython(bundle)
     problems = check_bundle(bundle)
     if args.setup and not problems:
         if sys.platform != "win32":

@@ -172,7 +172,8 @@ needs_pyinstaller = pytest.mark.skipif(importlib.util.find_spec("PyInstaller") i
 def bundle(tmp_path_factory: pytest.TempPathFactory) -> Path:
     dist = tmp_path_factory.mktemp("dist")
     # The work folder stays installer/build (git-ignored) so a second run reuses PyInstaller's analysis.
-    assert build.main(["--dist", str(dist)]) == 0, "build.py reported problems (see its JSON line)"
+    # A bundle with problems (size) is still run: test_bundle_layout_and_size reports those.
+    build.main(["--dist", str(dist)])
     return dist / layout.BUNDLE_NAME
 
 
