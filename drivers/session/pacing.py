@@ -13,6 +13,9 @@ from collections.abc import Callable, Iterable, Iterator
 from typing import Protocol
 
 
+DUE_WITHIN_S = 1e-4  # closer than this is due: no sleeping for rounding residue
+
+
 class Stamped(Protocol):
     @property
     def frame(self) -> _HasStamp: ...
@@ -84,7 +87,7 @@ def paced(items: Iterable[Stamped], clock: ReplayClock, sleep: Callable[[float],
             clock.seek(stamp)
             first = False
         wait = clock.due_in_s(stamp)
-        while wait > 0:
+        while wait > DUE_WITHIN_S:
             sleep(min(wait, 0.1))  # short naps so a pause or speed change is noticed
             wait = clock.due_in_s(stamp)
         yield item

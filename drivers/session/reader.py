@@ -15,6 +15,7 @@ import math
 import queue
 import threading
 from collections.abc import Collection, Iterator
+from contextlib import closing
 from dataclasses import dataclass, field
 from pathlib import Path
 from types import TracebackType
@@ -94,6 +95,7 @@ class SessionReader:
             raise
         self.intrinsics = Intrinsics(**self.header["intrinsics"])
         self._intrinsics_cache: tuple[bytes, Intrinsics] | None = None
+        self._prefetchers: set[threading.Event] = set()
         self.damage: str | None = self._mcap.damage
         if not self.complete:
             log.warning("%s: unfinished recording (no index at the end)%s", self.path.name,
@@ -121,6 +123,15 @@ class SessionReader:
     def truth_landmarks_xy_m(self) -> NDArray[np.float64] | None:
         xy = self.header.get("truth_landmarks_xy_m")
         return None if xy is None else np.asarray(xy, dtype=float).reshape(-1, 2)
+
+    @property
+    def has_player_index(self) -> bool:
+        """Whether the recorded camera marked people (the Kinect SDK, NiTE2, the simulator)."""
+        if "has_player_index" in self.header:
+            return bool(self.header["has_player_index"])
+        with closing(self.frames()) as frames:
+            first = next(frames, None)
+        return first is not None and first.frame.player_index is not None
 
     @property
     def end_stamp_s(self) -> float:
@@ -213,6 +224,8 @@ class SessionReader:
             frame = messages.depth_frame(parts[topics.DEPTH.name], stamp_s)
         except ValueError as error:
             raise SessionError(f"{self.path}: frame {commit['seq']}: {error}") from None
+        if commit.get("player_index") is False:  # the camera gave none: the zero bits are not "nobody"
+            frame = DepthFrame(frame.stamp_s, frame.depth_mm, None)
         truth = people = None
         if commit.get("truth_stamp_s") is not None and topics.TRUTH.name in parts:
             truth = messages.truth_pose_of(parts[topics.TRUTH.name])
@@ -255,6 +268,7 @@ class SessionReader:
             return
         ahead: queue.Queue[tuple[ChunkRef, bytes | ChunkError] | None] = queue.Queue(maxsize=2)
         stop = threading.Event()
+        self._prefetchers.add(stop)  # close() stops it even if the caller abandons the iterator
 
         def load() -> None:
             def put(item: tuple[ChunkRef, bytes | ChunkError] | None) -> bool:
@@ -282,6 +296,7 @@ class SessionReader:
                     return
         finally:
             stop.set()
+            self._prefetchers.discard(stop)
             thread.join()
 
     def _load(self, chunk: ChunkRef, file: BinaryIO | None) -> bytes | ChunkError:
@@ -359,6 +374,8 @@ class SessionReader:
 
     # --- lifetime --------------------------------------------------------------------------------
     def close(self) -> None:
+        for stop in list(self._prefetchers):
+            stop.set()
         self._mcap.close()
 
     def __enter__(self) -> SessionReader:

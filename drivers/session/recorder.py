@@ -58,7 +58,7 @@ class SessionRecorder:
     def __init__(self, path: str | Path, *, source: str, app_version: str, params: SlamParams,
                  intrinsics: Intrinsics, queue_frames: int = 120, metadata: Mapping[str, Any] | None = None,
                  truth_landmarks_xy_m: Sequence[tuple[float, float]] | NDArray[np.float64] | None = None,
-                 overwrite: bool = False, chunk_bytes: int = CHUNK_BYTES, max_chunk_age_s: float = MAX_CHUNK_AGE_S,
+                 has_player_index: bool | None = None, overwrite: bool = False, chunk_bytes: int = CHUNK_BYTES, max_chunk_age_s: float = MAX_CHUNK_AGE_S,
                  compression_level: int = 3) -> None:
         if queue_frames < 1:
             raise ValueError(f"queue_frames: expected at least 1, got {queue_frames}")
@@ -68,6 +68,8 @@ class SessionRecorder:
         self._chunk_bytes = chunk_bytes
         self._max_chunk_age_s = max_chunk_age_s
         self._header = self._session_header(source, app_version, intrinsics, metadata, truth_landmarks_xy_m)
+        if has_player_index is not None:  # else each frame says whether it has one
+            self._header["has_player_index"] = bool(has_player_index)
         messages.json_string(self._header)  # metadata that JSON cannot hold fails here, not on the writer thread
         self._schemas: dict[str, int] = {}
         self._committed = 0
@@ -270,7 +272,8 @@ class SessionRecorder:
             self._message(topics.TRUTH, truth_ns, messages.truth_pose(truth.pose, truth_ns))
             self._message(topics.PEOPLE, truth_ns, messages.people(truth.people_xy_m, truth_ns))
         commit = {"seq": self._committed, "frame_stamp_s": item.frame_stamp_s, "odom_stamp_s": odom.stamp_s,
-                  "truth_stamp_s": truth.stamp_s if truth else None, "image": item.frame is not None}
+                  "truth_stamp_s": truth.stamp_s if truth else None, "image": item.frame is not None,
+                  "player_index": item.frame is not None and item.frame.player_index is not None}
         self._committed += 1
         self._message(topics.FRAME, frame_ns, messages.json_string(commit))
 

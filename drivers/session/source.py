@@ -8,6 +8,7 @@ out the next recorded frame. `seek` jumps to a time, as a scrub bar does.
 from __future__ import annotations
 
 import statistics
+from contextlib import closing
 from collections.abc import Iterator
 from itertools import islice
 from pathlib import Path
@@ -40,6 +41,7 @@ class SessionSource:
 
     def seek(self, session_s: float) -> None:
         """Continue from the first frame at or after `session_s` seconds into the session."""
+        self._close_frames()
         self._frames = self.reader.frames(session_s)
         self.position_s = session_s
 
@@ -47,9 +49,16 @@ class SessionSource:
         """Nothing moves in a replay; kept so the worker can treat every source alike."""
 
     def close(self) -> None:
+        self._close_frames()
         self.reader.close()
 
+    def _close_frames(self) -> None:
+        close = getattr(self._frames, "close", None)
+        if close is not None:
+            close()  # stops the reader's prefetch thread
+
     def _frame_period(self) -> float:
-        stamps = [f.frame.stamp_s for f in islice(self.reader.frames(), 16)]
+        with closing(self.reader.frames()) as frames:
+            stamps = [f.frame.stamp_s for f in islice(frames, 16)]
         gaps = [b - a for a, b in zip(stamps, stamps[1:], strict=False) if b > a]
         return statistics.median(gaps) if gaps else 1.0 / 30.0

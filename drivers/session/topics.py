@@ -42,8 +42,9 @@ SESSION = Topic("/slamdesk/session", "std_msgs/msg/String",
                 "session header (first message), JSON: format, version, app_version, source, intrinsics, metadata")
 FRAME = Topic("/slamdesk/frame", "std_msgs/msg/String",
               'per-frame commit record written after the frame\'s messages, JSON {"seq", "frame_stamp_s", '
-              '"odom_stamp_s", "truth_stamp_s", "image"}: the exact float64 stamps (header stamps are rounded '
-              "to nanoseconds) and whether the depth image was recorded (false: dropped, odometry kept)")
+              '"odom_stamp_s", "truth_stamp_s", "image", "player_index"}: the exact float64 stamps (header stamps '
+              "are rounded to nanoseconds), whether the depth image was recorded (false: dropped, odometry kept) "
+              "and whether its low 3 bits are a player index (false: the camera gave none, they are 0)")
 TRUTH = Topic("/sim/truth", "geometry_msgs/msg/PoseStamped", "simulator ground truth pose of the robot, world frame")
 PEOPLE = Topic("/sim/people", "geometry_msgs/msg/PoseArray", "simulator ground truth positions of people, world frame")
 SLAM_POSE = Topic("/slam/pose", "geometry_msgs/msg/PoseWithCovarianceStamped",

@@ -149,3 +149,23 @@ def _wait_until(condition, timeout_s: float = 30.0) -> None:  # type: ignore[no-
     while not condition():
         assert time.monotonic() < deadline, "timed out"
         time.sleep(0.005)
+
+
+def test_a_camera_without_player_index_reads_back_without_one(tmp_path: Path, make_tiny_frames: Any,
+                                                              tiny_intrinsics: Any) -> None:
+    frames = [(type(f)(f.stamp_s, f.depth_mm, None), o, t) for f, o, t in make_tiny_frames(3)]
+    path = tmp_path / "plain.mcap"
+    with SessionRecorder(path, source="freenect", app_version="t", params=SlamParams(),
+                         intrinsics=tiny_intrinsics) as recorder:
+        for frame, odom, _ in frames:
+            recorder.record_frame(frame, odom)
+    with open_session(path) as session:
+        read = list(session.frames())
+        assert not session.has_player_index
+    assert all(item.frame.player_index is None and item.truth is None for item in read)
+    np.testing.assert_array_equal(read[1].frame.depth_mm, frames[1][0].depth_mm)
+
+
+def test_the_simulator_recording_has_a_player_index(sim_session: Any) -> None:
+    with open_session(sim_session.path) as session:
+        assert session.has_player_index
