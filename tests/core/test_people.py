@@ -1,6 +1,7 @@
 """Person segmentation on depth alone: parameters, scores, purity, motion compensation, a short lab run.
 
-The long precision/recall runs of issue 6 are in `test_people_accuracy.py` (marked `accuracy`).
+The long precision/recall and mapping runs of issue 6 are in tests/drivers/kinect/test_people_accuracy.py
+(marked `accuracy`).
 """
 
 from __future__ import annotations
