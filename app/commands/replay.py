@@ -15,7 +15,7 @@ from collections.abc import Callable, Iterator
 from pathlib import Path
 from typing import Any
 
-from app.headless import FrameInput, run_stream, summarise, write_outputs
+from app.headless import FrameInput, run_stream, summarise, with_backend, write_outputs
 from core.params import SlamParams, load_params
 from drivers.session import SessionDamagedError, SessionReader, open_session, topics
 
@@ -40,8 +40,6 @@ def build_params(args: argparse.Namespace, session: SessionReader) -> SlamParams
     for assignment in args.param:
         params = params.with_override(assignment)
     if args.backend is not None:
-        from app.headless import with_backend  # type: ignore[attr-defined]  # added with the lines backend
-
         params = with_backend(params, args.backend)
     return params
 

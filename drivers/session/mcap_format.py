@@ -94,7 +94,9 @@ class Cursor:
 
 
 def compress(data: bytes, level: int) -> bytes:
-    return zstd.compress(data, level=level)
+    """zstd with its content checksum (XXH64), which the decompressor checks at a fraction of a CRC32's cost."""
+    options = {zstd.CompressionParameter.compression_level: level, zstd.CompressionParameter.checksum_flag: 1}
+    return zstd.compress(data, options=options)
 
 
 def decompress(data: bytes | memoryview, compression: str, size: int) -> bytes:

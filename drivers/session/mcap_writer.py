@@ -11,7 +11,6 @@ Readers of an unfinished file (ours, `mcap recover`) scan it from the front.
 from __future__ import annotations
 
 import os
-import zlib
 from collections import defaultdict
 from dataclasses import dataclass, field
 from typing import BinaryIO
@@ -122,7 +121,8 @@ class McapWriter:
         compressed = fmt.compress(raw, self._level)
         start_ns = chunk.start_ns if chunk.index else 0
         end_ns = chunk.end_ns if chunk.index else 0
-        body = (fmt.CHUNK_HEAD.pack(start_ns, end_ns, len(raw), zlib.crc32(raw))
+        # CRC 0 ("not computed", as the MCAP spec allows): the zstd frame carries its own checksum.
+        body = (fmt.CHUNK_HEAD.pack(start_ns, end_ns, len(raw), 0)
                 + fmt.string(self._compression) + fmt.U64.pack(len(compressed)))
         chunk_offset = self._offset
         self._write(fmt.RECORD_HEAD.pack(fmt.OP_CHUNK, len(body) + len(compressed)) + body)

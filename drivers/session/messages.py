@@ -18,7 +18,7 @@ from numpy.typing import NDArray
 from rosbags.typesys import Stores, get_typestore
 from rosbags.typesys.store import Typestore
 
-from core.records import DepthFrame, Intrinsics, Landmark, OdomDelta, Pose2D
+from core.records import DepthFrame, Intrinsics, Landmark, OdomDelta, Pose2D, frozen_array
 from drivers.session import topics
 
 MAX_STAMP_NS = 2**63 - 1
@@ -134,7 +134,10 @@ def depth_frame(data: bytes | memoryview, stamp_s: float) -> DepthFrame:
     raw: NDArray[np.uint16] = np.frombuffer(msg.data, dtype="<u2")
     if raw.size != msg.height * msg.width:
         raise ValueError(f"depth image holds {raw.size} pixels, its header says {msg.width}x{msg.height}")
-    return DepthFrame.from_sdk(stamp_s, raw.reshape(msg.height, msg.width))
+    raw = raw.reshape(msg.height, msg.width)
+    # As DepthFrame.from_sdk, in one pass each: the player index is the low 3 bits of each pixel's low byte.
+    player = np.bitwise_and(raw.view(np.uint8)[:, ::2], np.uint8(7))
+    return DepthFrame(stamp_s, frozen_array(raw >> np.uint16(3)), frozen_array(player))
 
 
 def camera_info(k: Intrinsics, ns: int) -> bytes:

@@ -12,7 +12,6 @@ import time
 from collections.abc import Callable, Iterable, Iterator
 from typing import Protocol
 
-
 DUE_WITHIN_S = 1e-4  # closer than this is due: no sleeping for rounding residue
 
 

@@ -14,7 +14,7 @@ import logging
 import math
 import queue
 import threading
-from collections.abc import Collection, Iterator
+from collections.abc import Collection, Generator, Iterator
 from contextlib import closing
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -172,7 +172,7 @@ class SessionReader:
         return [(m.log_time_ns * 1e-9, *messages.twist_of(m.data)) for m in self._messages({topics.CMD_VEL.name})]
 
     # --- frames ----------------------------------------------------------------------------------
-    def frames(self, start_s: float = 0.0) -> Iterator[SessionFrame]:
+    def frames(self, start_s: float = 0.0) -> Generator[SessionFrame, None, None]:
         """The frames from `start_s` seconds after the session start on, in recording order."""
         if not math.isfinite(start_s):
             raise ValueError(f"start time {start_s!r} is not a finite number")

@@ -58,7 +58,8 @@ class SessionRecorder:
     def __init__(self, path: str | Path, *, source: str, app_version: str, params: SlamParams,
                  intrinsics: Intrinsics, queue_frames: int = 120, metadata: Mapping[str, Any] | None = None,
                  truth_landmarks_xy_m: Sequence[tuple[float, float]] | NDArray[np.float64] | None = None,
-                 has_player_index: bool | None = None, overwrite: bool = False, chunk_bytes: int = CHUNK_BYTES, max_chunk_age_s: float = MAX_CHUNK_AGE_S,
+                 has_player_index: bool | None = None, overwrite: bool = False,
+                 chunk_bytes: int = CHUNK_BYTES, max_chunk_age_s: float = MAX_CHUNK_AGE_S,
                  compression_level: int = 3) -> None:
         if queue_frames < 1:
             raise ValueError(f"queue_frames: expected at least 1, got {queue_frames}")

@@ -8,8 +8,8 @@ out the next recorded frame. `seek` jumps to a time, as a scrub bar does.
 from __future__ import annotations
 
 import statistics
+from collections.abc import Generator
 from contextlib import closing
-from collections.abc import Iterator
 from itertools import islice
 from pathlib import Path
 
@@ -24,7 +24,7 @@ class SessionSource:
     def __init__(self, path: str | Path, start_s: float = 0.0) -> None:
         self.reader = SessionReader(path)
         self.frame_dt_s = self._frame_period()
-        self._frames: Iterator[SessionFrame] = self.reader.frames(start_s)
+        self._frames: Generator[SessionFrame, None, None] = self.reader.frames(start_s)
         self.position_s = start_s
 
     @property
@@ -53,9 +53,7 @@ class SessionSource:
         self.reader.close()
 
     def _close_frames(self) -> None:
-        close = getattr(self._frames, "close", None)
-        if close is not None:
-            close()  # stops the reader's prefetch thread
+        self._frames.close()  # stops the reader's prefetch thread
 
     def _frame_period(self) -> float:
         with closing(self.reader.frames()) as frames:
