@@ -95,7 +95,7 @@ class Cursor:
 
 def compress(data: bytes, level: int) -> bytes:
     """zstd with its content checksum (XXH64), which the decompressor checks at a fraction of a CRC32's cost."""
-    options = {zstd.CompressionParameter.compression_level: level, zstd.CompressionParameter.checksum_flag: 1}
+    options = {int(zstd.CompressionParameter.compression_level): level, int(zstd.CompressionParameter.checksum_flag): 1}
     return zstd.compress(data, options=options)
 
 
