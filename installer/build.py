@@ -65,6 +65,14 @@ def strip_libpython(bundle: Path) -> None:
             subprocess.run([strip, "--strip-debug", str(lib)], check=False)
 
 
+def remove_dangling_links(bundle: Path) -> int:
+    """PyInstaller links each Qt library into _internal/; the links to the ones the spec dropped lead nowhere."""
+    dangling = [p for p in bundle.rglob("*") if p.is_symlink() and not p.exists()]
+    for link in dangling:
+        link.unlink()
+    return len(dangling)
+
+
 def check_bundle(bundle: Path, platform: str = sys.platform) -> list[str]:
     """Problems with a built bundle: missing files, or over the size limit."""
     problems = [f"missing {name}" for name in layout.expected_files(platform) if not (bundle / name).exists()]
@@ -101,6 +109,7 @@ def main(argv: list[str] | None = None) -> int:
     run_pyinstaller(args.dist, args.work, args.clean)
     bundle = args.dist / layout.BUNDLE_NAME
     strip_libpython(bundle)
+    remove_dangling_links(bundle)
     problems = check_bundle(bundle)
     if args.setup and not problems:
         if sys.platform != "win32":

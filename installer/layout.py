@@ -42,10 +42,11 @@ EXCLUDES = (
     "PySide6.QtXml", "PySide6.QtAxContainer",
 )
 # Binaries (by a substring of their bundle path) that plugin hooks drag in although nothing uses them:
-# the PDF and virtual-keyboard plugins need QtPdf/QtQuick, the TLS plugins QtNetwork.
+# the PDF and virtual-keyboard plugins need QtPdf/QtQuick; the TLS, VNC and TUIO-touch plugins QtNetwork.
 DROP_BINARIES = (
     "Qt6Pdf", "qpdf", "Qt6Quick", "Qt6Qml", "qtvirtualkeyboard", "Qt6VirtualKeyboard", "Qt6Network",
-    "plugins/tls/", "plugins\\tls\\", "Qt6WebEngine", "Qt6Multimedia", "Qt63D", "Qt6Designer",
+    "plugins/tls/", "plugins\\tls\\", "qvnc", "qtuiotouchplugin", "Qt6WebEngine", "Qt6Multimedia", "Qt63D",
+    "Qt6Designer",
 )
 SIZE_LIMIT_MB = 350
 
