@@ -152,6 +152,15 @@ def test_committed_icons_are_what_make_icon_draws(tmp_path: Path) -> None:
         assert png.size == (256, 256) and png.mode == "RGBA"
 
 
+def test_qt_reads_every_icon_size(qapp: object) -> None:
+    from PySide6.QtCore import QSize
+    from PySide6.QtGui import QIcon
+
+    sizes = QIcon(str(layout.ICON_ICO)).availableSizes()  # what the window and the taskbar get
+    assert {QSize(s, s) for s in (16, 24, 32, 48, 256)} <= set(sizes)
+    assert not QIcon(str(layout.RESOURCES_DIR / "icons" / "slamdesk.svg")).pixmap(64, 64).isNull()
+
+
 def test_bundle_modules_cover_the_lazily_imported_commands() -> None:
     from app import cli
 
