@@ -149,5 +149,6 @@ def test_a_missing_session_and_a_bad_override_are_one_line_exit_2(live: LiveRun,
                                                                   capsys: pytest.CaptureFixture[str]) -> None:
     assert main(["replay", str(tmp_path / "nothing.mcap")]) == 2
     assert "nothing.mcap" in capsys.readouterr().err
-    assert main(["replay", str(live.session), "--out", str(tmp_path / "o"), "--param", "spikes.slope_diff_rad=nan"]) == 2
+    argv = ["replay", str(live.session), "--out", str(tmp_path / "o"), "--param", "spikes.slope_diff_rad=nan"]
+    assert main(argv) == 2
     assert "spikes.slope_diff_rad: nan is not a finite number" in capsys.readouterr().err

@@ -88,7 +88,8 @@ def render(report: dict[str, Any]) -> str:
     lines.append("topics")
     lines += [f"  {t['topic']:<{width}}  {t['type']:<{type_width}}  {t['count']:>7}" for t in report["topics"]]
     lines.append("parameters in force at the start")
-    lines += ["  " + line if line else "" for line in params_to_toml(SlamParams.from_dict(report["params"])).splitlines()]
+    toml = params_to_toml(SlamParams.from_dict(report["params"]))
+    lines += ["  " + line if line else "" for line in toml.splitlines()]
     changes = report["param_changes"]
     lines.append(f"parameter changes: {len(changes) or 'none'}")
     lines += [f"  {c['stamp_s']:8.2f} s  " + ", ".join(f"{n} {old} -> {new}" for n, (old, new) in c["changed"].items())

@@ -12,6 +12,7 @@ import json
 import sys
 import time
 from collections.abc import Callable, Iterator
+from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
@@ -47,20 +48,26 @@ def build_params(args: argparse.Namespace, session: SessionReader) -> SlamParams
 def run(args: argparse.Namespace) -> int:
     with open_session(args.session) as session:
         params = build_params(args, session)
-        damage: list[SessionDamagedError] = []
+        seen = _Seen()
         total = _frame_total(session) if args.start <= 0 else None
         show = not args.quiet and sys.stderr.isatty()
         progress = _progress_bar(total is not None) if show else None
         start = time.perf_counter()
-        record, state = run_stream(_inputs(session, args.start, damage), params, total, progress)
+        record, state = run_stream(_inputs(session, args.start, seen), params, total, progress)
         wall = time.perf_counter() - start
         if progress is not None:
             print(file=sys.stderr)
-        summary = summarise(record, state, wall, _extra(args, session, params, damage), session.truth_landmarks_xy_m)
+        summary = summarise(record, state, wall, _extra(args, session, params, seen), session.truth_landmarks_xy_m)
         write_outputs(args.out, record, state, summary)
         print(json.dumps({k: summary[k] for k in SUMMARY_KEYS}))
-        if damage:
-            raise ValueError(f"{damage[0]} (replayed the {summary['frames']} frames before it; outputs in {args.out})")
+        if seen.param_changes_s:
+            # run_stream takes one parameter set; the live run switched sets, so its figures may differ.
+            times = ", ".join(f"{t:.2f} s" for t in seen.param_changes_s[:5])
+            print(f"slamdesk: warning: {args.session}: the operator changed parameters during the recording (at "
+                  f"{times}); this replay used one set throughout", file=sys.stderr)
+        if seen.damage is not None:
+            raise ValueError(f"{seen.damage} (replayed the {summary['frames']} frames before it; "
+                             f"outputs in {args.out})")
         if not session.complete:
             reason = f": {session.damage}" if session.damage else ""
             print(f"slamdesk: warning: {args.session}: unfinished recording{reason}; replayed the "
@@ -68,13 +75,22 @@ def run(args: argparse.Namespace) -> int:
     return 0
 
 
-def _inputs(session: SessionReader, start_s: float, damage: list[SessionDamagedError]) -> Iterator[FrameInput]:
-    """The session's frames as pipeline inputs; a damaged chunk ends them and is kept for the report."""
+@dataclass
+class _Seen:
+    """What the frame stream met on the way: a damaged chunk (which ends it), parameter changes."""
+
+    damage: SessionDamagedError | None = None
+    param_changes_s: list[float] = field(default_factory=list)
+
+
+def _inputs(session: SessionReader, start_s: float, seen: _Seen) -> Iterator[FrameInput]:
     try:
         for item in session.frames(start_s):
+            if item.params is not None:
+                seen.param_changes_s.append(item.frame.stamp_s - session.start_stamp_s)
             yield FrameInput(item.frame, item.odom, item.intrinsics, item.truth)
     except SessionDamagedError as error:
-        damage.append(error)
+        seen.damage = error
 
 
 def _frame_total(session: SessionReader) -> int | None:
@@ -85,8 +101,7 @@ def _frame_total(session: SessionReader) -> int | None:
     return counts.get(topics.DEPTH.name)
 
 
-def _extra(args: argparse.Namespace, session: SessionReader, params: SlamParams,
-           damage: list[SessionDamagedError]) -> dict[str, Any]:
+def _extra(args: argparse.Namespace, session: SessionReader, params: SlamParams, seen: _Seen) -> dict[str, Any]:
     recorded = session.metadata
     extra: dict[str, Any] = {k: v for k, v in recorded.items() if isinstance(v, str | int | float | bool)}
     extra.update({
@@ -94,7 +109,8 @@ def _extra(args: argparse.Namespace, session: SessionReader, params: SlamParams,
         "params": "recorded" if params == session.params else "overridden",
         "overrides": list(args.param) + ([f"--params {args.params}"] if args.params else []),
         "start_s": args.start, "session_complete": session.complete,
-        "session_damage": str(damage[0]) if damage else session.damage,
+        "session_damage": str(seen.damage) if seen.damage else session.damage,
+        "recorded_param_changes": len(seen.param_changes_s),
     })
     return extra
 

@@ -45,6 +45,7 @@ class SessionFrame:
     integrated: Pose2D | None = None  # the integrated odometry that was recorded with the frame
     people_xy_m: tuple[tuple[float, float], ...] = ()
     dropped_before: int = 0  # frames just before this one whose images the recorder dropped
+    params: SlamParams | None = None  # parameters the operator changed to just before this frame, else None
 
     @property
     def truth_record(self) -> Truth | None:
@@ -159,13 +160,40 @@ class SessionReader:
         return [TopicInfo(c.topic, c.msgtype, counts.get(c.channel_id, 0)) for c in channels.values()]
 
     def param_changes(self) -> list[ParamChange]:
-        """The parameters in force at the start and each change after it, in recording order."""
-        return [ParamChange(float(v["stamp_s"]), self._params_of(v["params"]))
-                for v in (messages.json_of(m.data) for m in self._messages({topics.PARAMS.name}))]
+        """The parameters in force at the start and each change after it, in recording order (reads the file)."""
+        return [self._param_change(m) for m in self._messages({topics.PARAMS.name})]
+
+    def params_at(self, session_s: float) -> SlamParams:
+        """The parameters in force `session_s` seconds into the session (e.g. after a seek)."""
+        in_force = self.params
+        for change in self.param_changes():
+            if change.stamp_s - self.start_stamp_s <= session_s:
+                in_force = change.params
+        return in_force
 
     def events(self) -> list[SessionEvent]:
-        return [SessionEvent(float(v["stamp_s"]), str(v["kind"]), str(v["text"]))
-                for v in (messages.json_of(m.data) for m in self._messages({topics.EVENTS.name}))]
+        out = []
+        for message in self._messages({topics.EVENTS.name}):
+            value = self._json(message, ("stamp_s", "kind", "text"))
+            out.append(SessionEvent(float(value["stamp_s"]), str(value["kind"]), str(value["text"])))
+        return out
+
+    def _param_change(self, message: Message) -> ParamChange:
+        value = self._json(message, ("stamp_s", "params"))
+        if not isinstance(value["params"], dict):
+            raise SessionError(f"{self.path}: malformed parameter record at {message.log_time_ns * 1e-9:.3f} s")
+        return ParamChange(float(value["stamp_s"]), self._params_of(value["params"]))
+
+    def _json(self, message: Message, keys: tuple[str, ...]) -> dict[str, Any]:
+        try:
+            value = messages.json_of(message.data)
+            missing = [k for k in keys if k not in value]
+            if missing:
+                raise ValueError(f"no {', '.join(missing)}")
+            return value
+        except ValueError as error:
+            raise SessionError(f"{self.path}: malformed {message.channel.topic} record at "
+                               f"{message.log_time_ns * 1e-9:.3f} s: {error}") from None
 
     def cmd_vel(self) -> list[tuple[float, float, float]]:
         """(stamp_s, v_mps, omega_radps) of every teleop command (stamps rounded to nanoseconds)."""
@@ -179,12 +207,19 @@ class SessionReader:
         start_stamp_s = self.start_stamp_s + max(0.0, start_s)
         group = _Group()
         pending: OdomDelta | None = None
+        changed: SlamParams | None = None
         dropped = 0
+        initial = True
         for message in self._messages(None, start_stamp_s, prefetch=True):
             name = message.channel.topic
             if name != topics.FRAME.name:
                 if name in _FRAME_PARTS:
                     group.parts[name] = message.data
+                elif name == topics.PARAMS.name:
+                    if initial and start_s <= 0:
+                        initial = False  # the set in force at the start is `self.params`, not a change
+                        continue
+                    changed = self._param_change(message).params
                 continue
             commit = self._commit(message)
             parts, group = group.parts, _Group()
@@ -200,8 +235,8 @@ class SessionReader:
                 continue
             if topics.DEPTH.name not in parts:
                 continue
-            yield self._frame(commit, parts, odom, dropped)
-            pending, dropped = None, 0
+            yield self._frame(commit, parts, odom, dropped, changed)
+            pending, dropped, changed = None, 0, None
         if dropped:
             log.warning("%s: the last %d frames have no depth image (dropped while recording)", self.path.name,
                         dropped)
@@ -218,7 +253,7 @@ class SessionReader:
         return commit
 
     def _frame(self, commit: dict[str, Any], parts: dict[str, memoryview], odom: OdomDelta,
-               dropped: int) -> SessionFrame:
+               dropped: int, params: SlamParams | None) -> SessionFrame:
         stamp_s = float(commit["frame_stamp_s"])
         try:
             frame = messages.depth_frame(parts[topics.DEPTH.name], stamp_s)
@@ -234,7 +269,7 @@ class SessionReader:
         integrated = parts.get(topics.ODOM.name)
         return SessionFrame(int(commit["seq"]), frame, odom, self._intrinsics_of(parts[topics.CAMERA_INFO.name]),
                             truth, None if integrated is None else messages.odometry_pose(integrated),
-                            people or (), dropped)
+                            people or (), dropped, params)
 
     def _intrinsics_of(self, data: memoryview) -> Intrinsics:
         raw = bytes(data)
@@ -336,11 +371,11 @@ class SessionReader:
             batch = self._parse(chunk, self._load(chunk, None))
             for message in batch or ():
                 if message.channel.topic == topics.SESSION.name:
-                    header = messages.json_of(message.data)
+                    header = self._json(message, ("format",))
                 elif message.channel.topic == topics.PARAMS.name and header is not None:
-                    params = messages.json_of(message.data)
                     self._check_header(header)
-                    return header, self._params_of(params["params"]), float(params["stamp_s"])
+                    change = self._param_change(message)
+                    return header, change.params, change.stamp_s
             if batch is None:
                 break
         why = f" ({self._mcap.damage})" if self._mcap.damage else ""

@@ -57,6 +57,9 @@ def test_header_params_and_side_channels(tmp_path: Path, make_tiny_frames: Any, 
         assert [c.params for c in changes] == [params, changed]
         assert changes[1].stamp_s == make_tiny_frames(10)[5][0].stamp_s
         assert [(e.kind, e.text) for e in session.events()] == [("bump", "left bumper")]
+        read = list(session.frames())
+        assert [f.params for f in read] == [None] * 5 + [changed] + [None] * 4
+        assert session.params_at(0.0) == params and session.params_at(0.2) == changed
         assert [c[1:] for c in session.cmd_vel()] == [(0.25, -0.5)] * 10
         counts = {t.name: t.count for t in session.topics()}
         assert counts[topics.SLAM_LANDMARKS.name] == counts[topics.SLAM_POSE.name] == 10
@@ -139,7 +142,8 @@ def test_bad_records_are_refused_in_the_callers_thread(tmp_path: Path, make_tiny
             recorder.record_frame(wrong, odom, None, truth)
         recorder.record_frame(frame, odom, None, truth)
     with pytest.raises(FileExistsError):
-        SessionRecorder(tmp_path / "s.mcap", source="x", app_version="t", params=SlamParams(), intrinsics=tiny_intrinsics)
+        SessionRecorder(tmp_path / "s.mcap", source="x", app_version="t", params=SlamParams(),
+                        intrinsics=tiny_intrinsics)
 
 
 def _wait_until(condition, timeout_s: float = 30.0) -> None:  # type: ignore[no-untyped-def]
