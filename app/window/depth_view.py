@@ -47,7 +47,8 @@ def indexed(blanked: Blanked, stride: int = STRIDE,
     lo, hi = depth_range_m
     depth = blanked.depth_m[::stride, ::stride]
     scaled = (depth - np.float32(lo)) * np.float32((HUMAN_INDEX - 1) / (hi - lo))
-    index = np.clip(np.nan_to_num(scaled, nan=0.0), 0, HUMAN_INDEX - 1).astype(np.uint8)
+    np.nan_to_num(scaled, copy=False, nan=0.0)  # `scaled` is already a fresh array: no second copy
+    index = np.clip(scaled, 0, HUMAN_INDEX - 1, out=scaled).astype(np.uint8)
     index[blanked.human[::stride, ::stride]] = HUMAN_INDEX
     index[blanked.bad[::stride, ::stride]] = BAD_INDEX
     return index  # type: ignore[no-any-return]

@@ -19,7 +19,7 @@ from core.records import Landmark, LineLandmark, Pose2D
 
 FloatArray = NDArray[np.float64]
 EMPTY: tuple[FloatArray, FloatArray] = (np.zeros(0), np.zeros(0))
-_SEGMENTS = 40
+_SEGMENTS = 28  # enough for a smooth ring at map zoom; every point is drawn 30 times a second
 _UNIT = np.exp(1j * np.linspace(0.0, 2.0 * math.pi, _SEGMENTS + 1))
 
 
@@ -74,13 +74,25 @@ def ellipse(x_m: float, y_m: float, cov: FloatArray, deviations: float = 2.0) ->
 
 def landmark_ellipses(landmarks: Sequence[Landmark],
                       deviations: float = 2.0) -> tuple[FloatArray, FloatArray]:
-    shapes = []
-    for lm in landmarks:
-        cov = np.array([[lm.cov_xx, lm.cov_xy], [lm.cov_xy, lm.cov_yy]])
-        outline = ellipse(lm.x_m, lm.y_m, cov, deviations)
-        if outline is not None:
-            shapes.append(outline)
-    return join(shapes)
+    """All landmark ellipses at once, from the closed-form eigen-decomposition of each 2x2 covariance.
+
+    Same outlines as `ellipse` (filterpy's SVD), without a Python-level SVD per landmark at 30 Hz.
+    """
+    if not landmarks:
+        return EMPTY
+    values = np.array([(lm.x_m, lm.y_m, lm.cov_xx, lm.cov_xy, lm.cov_yy) for lm in landmarks], dtype=float)
+    values = values[np.all(np.isfinite(values), axis=1)]
+    if not len(values):
+        return EMPTY
+    x, y, a, b, c = values.T
+    mean, spread = 0.5 * (a + c), np.hypot(0.5 * (a - c), b)
+    semi_major = deviations * np.sqrt(np.maximum(mean + spread, 0.0))
+    semi_minor = deviations * np.sqrt(np.maximum(mean - spread, 0.0))
+    rotation = np.exp(0.5j * np.arctan2(2.0 * b, a - c))
+    shape = semi_major[:, None] * _UNIT.real[None, :] + 1j * semi_minor[:, None] * _UNIT.imag[None, :]
+    z = (x + 1j * y)[:, None] + rotation[:, None] * shape
+    z = np.concatenate([z, np.full((len(z), 1), complex(np.nan, np.nan))], axis=1)
+    return z.real.ravel(), z.imag.ravel()
 
 
 def robot_marker(pose: Pose2D, length_m: float = 0.3) -> tuple[FloatArray, FloatArray]:

@@ -21,6 +21,7 @@ import numpy as np
 import pyqtgraph as pg
 from numpy.typing import NDArray
 from PySide6.QtCore import QRectF
+from PySide6.QtWidgets import QGraphicsItem
 
 from core.grid import GridMap
 
@@ -61,6 +62,9 @@ class GridLayer:
         self.image.setLevels((0, 255))
         self.image.setZValue(z)
         self.image.setOpacity(opacity)
+        # Rendered once into a device pixmap and blitted on the other redraws: a 400 x 400 indexed image
+        # scaled to the view on every paint was the costliest map layer. Refreshes and zooms re-render it.
+        self.image.setCacheMode(QGraphicsItem.CacheMode.DeviceCoordinateCache)
         plot.addItem(self.image)
         self._clock = clock
         self._drawn: GridMap | None = None

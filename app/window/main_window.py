@@ -238,6 +238,9 @@ class MainWindow(QMainWindow):
 
     def save_screenshot(self, path: Path) -> bool:
         self.redraw()
+        if self.model.latest is not None:
+            self.map.grid.draw(self.model.latest.result.grid, force=True)  # the newest grid, not a 4 Hz one
+            self.status.show_update(self.model.latest, self.gui_fps(), force=True)
         return bool(self.grab().save(str(path)))
 
     def show_about(self) -> None:

@@ -15,6 +15,7 @@ from PySide6.QtWidgets import QCheckBox, QHBoxLayout, QLabel, QPushButton, QSlid
 from app.window import geometry
 from app.window.grid_layer import GridLayer
 from app.window.model import SessionModel
+from app.window.plot_style import add_legend, cache_axes
 from app.window.records import FrameUpdate
 from core.records import LineLandmark
 
@@ -35,7 +36,8 @@ class MapView(QWidget):
         item.showGrid(x=True, y=True, alpha=0.2)
         item.setLabel("bottom", "x (m, start frame)")
         item.setLabel("left", "y (m)")
-        item.addLegend(offset=(8, 8), labelTextSize="8pt")
+        add_legend(item, (8, 8))
+        cache_axes(item)
         self._make_layers(item)
         self.follow = QCheckBox("Follow robot")
         self.show_truth = QCheckBox("Ground truth")

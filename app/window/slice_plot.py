@@ -13,6 +13,7 @@ import pyqtgraph as pg
 from PySide6.QtWidgets import QCheckBox, QHBoxLayout, QVBoxLayout, QWidget
 
 from app.window import geometry
+from app.window.plot_style import add_legend, cache_axes
 from core.depth import SlicePoints, column_lateral
 from core.lines import Lines
 from core.records import Intrinsics, Pose2D, Scan
@@ -41,7 +42,8 @@ class SlicePlot(QWidget):
         item.getViewBox().invertX(True)  # robot y (left) increases to the left of the screen
         item.setLabel("bottom", "y, left (m)")
         item.setLabel("left", "x, forward (m)")
-        item.addLegend(offset=(5, 5), labelTextSize="8pt")
+        add_legend(item, (5, 5))
+        cache_axes(item)
         dash = pg.QtCore.Qt.PenStyle.DashLine
         self.fov = pg.PlotCurveItem(pen=pg.mkPen((150, 150, 150), width=1, style=dash), name="field of view")
         self.robot = pg.PlotCurveItem(pen=pg.mkPen((230, 230, 230), width=2), connect="finite")
@@ -50,10 +52,10 @@ class SlicePlot(QWidget):
                                            name="rejected candidates")
         self.spikes = pg.ScatterPlotItem(size=11, pen=pg.mkPen("w"), brush=pg.mkBrush(255, 30, 30), name="spikes")
         self.isolated = pg.ScatterPlotItem(size=4, pen=None, brush=pg.mkBrush(90, 170, 255))
-        # The band scan: many points, drawn as one cheap curve of dots-as-segments would be costlier;
-        # a scatter without outlines (pen None) and pxMode squares is the fastest pyqtgraph point item.
-        self.band = pg.ScatterPlotItem(size=2, pen=None, brush=pg.mkBrush(200, 200, 200, 90), symbol="s",
-                                       name="band scan")
+        # The band pseudo-scan, faint and under the slice: a curve joining neighbouring beams on one surface.
+        # A scatter of its 640 points cost several times more per frame (ScatterPlotItem.setData is Python).
+        self.band = pg.PlotCurveItem(pen=pg.mkPen((210, 210, 210, 110), width=1), connect="finite",
+                                     name="band scan")
         self.lines = pg.PlotCurveItem(pen=pg.mkPen(LINE_RGB, width=3), connect="finite", name="fitted lines")
         for layer in (self.fov, self.robot, self.band, self.points, self.isolated, self.lines, self.rejected,
                       self.spikes):
@@ -110,7 +112,7 @@ class SlicePlot(QWidget):
         if scan is None:
             self.band.setData(x=[], y=[])
             return
-        ranges = np.asarray(scan.ranges_m)
-        hit = np.isfinite(ranges)
-        angles = np.asarray(scan.angles_rad)[hit]
-        self.band.setData(x=ranges[hit] * np.sin(angles), y=ranges[hit] * np.cos(angles))
+        ranges, angles = np.asarray(scan.ranges_m), np.asarray(scan.angles_rad)
+        finite = np.where(np.isfinite(ranges), ranges, np.nan)  # no-return (+inf) beams are gaps, like NaN ones
+        x, y = finite * np.cos(angles), finite * np.sin(angles)
+        self.band.setData(y, x, connect=surface_links(x, y))

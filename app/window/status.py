@@ -2,12 +2,14 @@
 
 from __future__ import annotations
 
+import math
 import time
 
 from PySide6.QtWidgets import QLabel, QStatusBar, QWidget
 
 from app.window.records import FrameUpdate, Link
 
+REFRESH_S = 0.2
 LINK_COLOURS = {Link.RUNNING: "#2e9d4a", Link.CONNECTING: "#c9a100", Link.PAUSED: "#c9a100",
                 Link.ERROR: "#d02020", Link.CLOSED: "#777777"}
 
@@ -34,7 +36,7 @@ class StatusBar(QStatusBar):
             self.addPermanentWidget(label)
         self.addWidget(self.warning, 1)
         self.set_link(Link.CLOSED)
-        self._redraws: list[float] = []
+        self._shown_at = -math.inf
 
     def set_source(self, name: str) -> None:
         self.source.setText(f"Source: {name}")
@@ -48,7 +50,12 @@ class StatusBar(QStatusBar):
         self.warning.setText(f"⚠ {time.strftime('%H:%M:%S')} {text}")
         self.warning.setToolTip(text)
 
-    def show_update(self, update: FrameUpdate, gui_fps: float) -> None:
+    def show_update(self, update: FrameUpdate, gui_fps: float, force: bool = False) -> None:
+        """Refresh the numbers, at most every `REFRESH_S`: text nobody can read at 30 Hz still costs layout."""
+        now = time.perf_counter()
+        if not force and now - self._shown_at < REFRESH_S:
+            return
+        self._shown_at = now
         result = update.result
         self.rate.setText(f"{update.frame_rate_hz:4.1f} fps (view {gui_fps:4.1f})")
         self.step_time.setText(f"step {result.timings_ms.get('pipeline_ms', float('nan')):5.1f} ms")

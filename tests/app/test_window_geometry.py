@@ -62,3 +62,18 @@ def test_slice_line_breaks_at_depth_jumps_and_gaps() -> None:
     x = np.array([1.0, 1.01, 1.02, 3.0, 3.01, np.nan, 3.02])
     y = np.zeros_like(x)
     assert list(surface_links(x, y)) == [True, True, False, True, False, False, False]
+
+
+def test_vectorised_landmark_ellipses_match_the_single_ellipse() -> None:
+    lms = [Landmark(1, 1.0, 2.0, 0.04, 0.01, 0.02, 5), Landmark(2, -1.0, 0.5, 0.01, -0.004, 0.03, 9),
+           Landmark(3, 0.0, 0.0, float("nan"), 0.0, 0.01, 2)]
+    x, y = geometry.landmark_ellipses(lms)
+    shapes = np.split(x + 1j * y, np.flatnonzero(np.isnan(x)) + 1)
+    drawn = [s[:-1] for s in shapes if len(s) > 1]
+    assert len(drawn) == 2  # the NaN covariance draws nothing
+    for lm, outline in zip(lms[:2], drawn, strict=True):
+        single = geometry.ellipse(lm.x_m, lm.y_m, np.array([[lm.cov_xx, lm.cov_xy], [lm.cov_xy, lm.cov_yy]]))
+        assert single is not None
+        # The same curve (the start angle may differ by half a turn): compare the sets of points.
+        distance = np.abs(outline[:, None] - single[None, :]).min(axis=1)
+        assert distance.max() < 1e-9
