@@ -5,12 +5,14 @@ from __future__ import annotations
 import csv
 import json
 import math
+import struct
+import zlib
 from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
 
-import cv2
 import numpy as np
+from numpy.typing import NDArray
 
 from core.grid import GridMap
 from core.records import Landmark, Pose2D
@@ -51,7 +53,25 @@ def write_map(stem: Path, grid: GridMap, occupied_thresh: float = 0.65, free_thr
         f"negate: 0\noccupied_thresh: {occupied_thresh}\nfree_thresh: {free_thresh}\nmode: trinary\n",
         encoding="utf-8",
     )
-    cv2.imwrite(str(stem.with_suffix(".png")), image)
+    write_png(stem.with_suffix(".png"), image)
+
+
+def write_png(path: Path, image: NDArray[np.uint8]) -> None:
+    """An 8-bit greyscale PNG, row 0 at the top.
+
+    zlib and struct are all a greyscale PNG takes; this replaced OpenCV, whose
+    wheel (with ffmpeg and OpenBLAS) was 172 MB of the Windows bundle for this
+    one call and three morphology calls (issue 8's 350 MB limit).
+    """
+    height, width = image.shape
+    rows = np.hstack([np.zeros((height, 1), dtype=np.uint8), np.ascontiguousarray(image, dtype=np.uint8)])
+
+    def chunk(kind: bytes, data: bytes) -> bytes:
+        return struct.pack(">I", len(data)) + kind + data + struct.pack(">I", zlib.crc32(kind + data))
+
+    header = struct.pack(">IIBBBBB", width, height, 8, 0, 0, 0, 0)  # 8 bits, greyscale, no interlace
+    path.write_bytes(b"\x89PNG\r\n\x1a\n" + chunk(b"IHDR", header) + chunk(b"IDAT", zlib.compress(rows.tobytes(), 6))
+                     + chunk(b"IEND", b""))
 
 
 def write_metrics(path: Path, metrics: dict[str, Any]) -> None:

@@ -6,7 +6,6 @@ from __future__ import annotations
 import json
 from pathlib import Path
 
-import cv2
 import numpy as np
 import pytest
 
@@ -18,7 +17,9 @@ from drivers.sim.world import load_world
 
 def read_map(out: Path) -> GridMap:
     """The grid back from map.pgm + map.yaml (what an operator would open)."""
-    image = cv2.imread(str(out / "map.pgm"), cv2.IMREAD_UNCHANGED)
+    _magic, _comment, size, _maxval, pixels = (out / "map.pgm").read_bytes().split(b"\n", 4)
+    width, height = (int(v) for v in size.split())
+    image = np.frombuffer(pixels, dtype=np.uint8).reshape(height, width)
     yaml = dict(line.split(": ", 1) for line in (out / "map.yaml").read_text().splitlines())
     origin = [float(v) for v in yaml["origin"].strip("[]").split(",")]
     prob = 1.0 - np.flipud(image).astype(float) / 255.0

@@ -61,3 +61,21 @@ def test_room_extent_from_four_walls(tmp_path: Path) -> None:
     yaml = (tmp_path / "map.yaml").read_text()
     assert "resolution: 0.05" in yaml and "origin: [-5.0, -5.0, 0.0]" in yaml and "negate: 0" in yaml
     assert (tmp_path / "map.png").is_file()
+
+
+def test_png_writer_is_a_valid_greyscale_png(tmp_path: Path) -> None:
+    import zlib
+
+    image = (np.arange(30 * 40).reshape(30, 40) % 256).astype(np.uint8)
+    from drivers.export import write_png
+
+    write_png(tmp_path / "a.png", image)
+    data = (tmp_path / "a.png").read_bytes()
+    assert data[:8] == b"\x89PNG\r\n\x1a\n" and data[12:16] == b"IHDR"
+    width, height = int.from_bytes(data[16:20], "big"), int.from_bytes(data[20:24], "big")
+    assert (width, height) == (40, 30)
+    idat_len = int.from_bytes(data[33:37], "big")
+    raw = zlib.decompress(data[41: 41 + idat_len])
+    rows = np.frombuffer(raw, dtype=np.uint8).reshape(30, 41)
+    assert not rows[:, 0].any()  # filter byte 0 on every row
+    np.testing.assert_array_equal(rows[:, 1:], image)
