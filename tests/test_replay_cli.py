@@ -152,3 +152,12 @@ def test_a_missing_session_and_a_bad_override_are_one_line_exit_2(live: LiveRun,
     argv = ["replay", str(live.session), "--out", str(tmp_path / "o"), "--param", "spikes.slope_diff_rad=nan"]
     assert main(argv) == 2
     assert "spikes.slope_diff_rad: nan is not a finite number" in capsys.readouterr().err
+
+
+def test_the_session_bench_reports_its_figures() -> None:
+    from app.benchmarks import session
+
+    figures = session.run(seconds=1.0)
+    assert figures["record_drop_pct"] == 0.0  # a 120-frame queue cannot fill in one second
+    assert 20.0 < figures["session_mb_per_min"] < 250.0
+    assert figures["replay_realtime_factor"] > 0 and figures["replay_decode_ms"] > 0

@@ -68,10 +68,10 @@ def _replay(path: Path, params: SlamParams, name: str) -> dict[str, float]:
 
 
 def _decode(path: Path) -> dict[str, float]:
-    """Reading alone (chunks, CDR, depth unpacking), without the pipeline."""
+    """Reading alone (chunks, CDR, depth unpacking), without the pipeline; CPU time too, for a busy machine."""
     with open_session(path) as session:
-        start = time.perf_counter()
+        start, cpu = time.perf_counter(), time.process_time()
         frames = sum(1 for _ in session.frames())
-        wall = time.perf_counter() - start
-    return {"replay_decode_ms": round(1e3 * wall / frames, 3),
+        wall, cpu = time.perf_counter() - start, time.process_time() - cpu
+    return {"replay_decode_ms": round(1e3 * wall / frames, 3), "replay_decode_cpu_ms": round(1e3 * cpu / frames, 3),
             "replay_decode_realtime_factor": round(frames * FRAME_DT_S / wall, 1)}
