@@ -30,12 +30,11 @@ def describe(session: SessionReader) -> dict[str, Any]:
     """Everything `info` shows; reading every chunk also checks the whole file (a damaged chunk raises)."""
     topic_list = session.topics()
     counts = {t.name: t.count for t in topic_list}
-    changes = session.param_changes()
+    changes, events = session.annotations()
     size = session.path.stat().st_size
     frames = counts.get(topics.FRAME.name, 0)
     images = counts.get(topics.DEPTH.name, 0)
     minutes = session.duration_s / 60.0
-    events = session.events()
     return {
         "file": str(session.path),
         "complete": session.complete,

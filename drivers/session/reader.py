@@ -161,7 +161,19 @@ class SessionReader:
 
     def param_changes(self) -> list[ParamChange]:
         """The parameters in force at the start and each change after it, in recording order (reads the file)."""
-        return [self._param_change(m) for m in self._messages({topics.PARAMS.name})]
+        return self.annotations()[0]
+
+    def annotations(self) -> tuple[list[ParamChange], list[SessionEvent]]:
+        """Parameter changes and robot events in one pass over the file."""
+        changes: list[ParamChange] = []
+        events: list[SessionEvent] = []
+        for message in self._messages({topics.PARAMS.name, topics.EVENTS.name}):
+            if message.channel.topic == topics.PARAMS.name:
+                changes.append(self._param_change(message))
+            else:
+                value = self._json(message, ("stamp_s", "kind", "text"))
+                events.append(SessionEvent(float(value["stamp_s"]), str(value["kind"]), str(value["text"])))
+        return changes, events
 
     def params_at(self, session_s: float) -> SlamParams:
         """The parameters in force `session_s` seconds into the session (e.g. after a seek)."""
@@ -172,11 +184,8 @@ class SessionReader:
         return in_force
 
     def events(self) -> list[SessionEvent]:
-        out = []
-        for message in self._messages({topics.EVENTS.name}):
-            value = self._json(message, ("stamp_s", "kind", "text"))
-            out.append(SessionEvent(float(value["stamp_s"]), str(value["kind"]), str(value["text"])))
-        return out
+        """Robot sensor and safety events, in recording order (reads the file)."""
+        return self.annotations()[1]
 
     def _param_change(self, message: Message) -> ParamChange:
         value = self._json(message, ("stamp_s", "params"))
@@ -279,7 +288,7 @@ class SessionReader:
 
     # --- chunks ----------------------------------------------------------------------------------
     def _messages(self, names: Collection[str] | None, start_stamp_s: float | None = None,
-                  prefetch: bool = False) -> Iterator[Message]:
+                  prefetch: bool = True) -> Iterator[Message]:
         chunks = self._mcap.chunks
         first = 0
         if start_stamp_s is not None:
