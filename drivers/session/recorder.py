@@ -134,6 +134,9 @@ class SessionRecorder:
         if not all(math.isfinite(v) for v in (odom.dx_m, odom.dy_m, odom.dyaw_rad)):
             raise ValueError(f"odometry delta at {odom.stamp_s} s is not finite")
         with self._cond:
+            if self._closing:  # a late frame from a source thread racing the stop: nothing to write it to
+                log.debug("%s: frame at %.3f s after close, not recorded", self.path.name, frame.stamp_s)
+                return
             self._frames += 1
             keep = self._error is None and self._images_queued < self._queue_frames
             if keep:
@@ -185,7 +188,7 @@ class SessionRecorder:
     def _put(self, topic: topics.Topic, stamp_s: float, data: Any) -> None:
         messages.stamp_ns(stamp_s)
         with self._cond:
-            if self._error is None:
+            if self._error is None and not self._closing:
                 self._items.append(_Message(topic, stamp_s, data))
                 self._cond.notify()
 
