@@ -98,8 +98,8 @@ class SessionReader:
         self._intrinsics_cache: tuple[bytes, Intrinsics] | None = None
         self._prefetchers: set[threading.Event] = set()
         self.damage: str | None = self._mcap.damage
-        if not self.complete:
-            log.warning("%s: unfinished recording (no index at the end)%s", self.path.name,
+        if not self.complete:  # the caller reports it (complete, damage); a log line for the record only
+            log.info("%s: unfinished recording (no index at the end)%s", self.path.name,
                         f": {self.damage}" if self.damage else "")
 
     # --- what the session is ---------------------------------------------------------------------
