@@ -49,9 +49,9 @@ LOG_BACKENDS = ("ekf", *BACKENDS)
 # Create's camera sees barcodes up to ~5 m with ~0.1 m range and ~0.03 rad bearing error, far worse than
 # the Kinect defaults; the (v, omega) odometry drifts mainly in heading.
 LANDMARK_DEFAULTS = (
-    "ekf.sigma_range_m=0.1", "ekf.sigma_range_per_m2=0.01", "ekf.sigma_bearing_rad=0.03",
+    "ekf.sigma_range_m=0.2", "ekf.sigma_range_per_m2=0.01", "ekf.sigma_bearing_rad=0.03",
     "ekf.sigma_dist_per_m=0.1", "ekf.sigma_yaw_per_rad=0.15", "ekf.sigma_yaw_per_m=0.1",
-    "association.gate=mahalanobis", "association.mahalanobis_chi2=13.8",
+    "association.gate=mahalanobis", "association.mahalanobis_chi2=9.21",
     "association.l=0.3", "association.min_sightings=3", "association.tentative_ttl_frames=100",
 )
 
