@@ -97,5 +97,32 @@ def ask_save_image(parent: QWidget) -> Path | None:
     return Path(name) if name else None
 
 
+SESSION_FILTER = "Sessions (*.mcap);;All files (*)"
+
+
+def _sessions_dir(window: MainWindow) -> str:
+    return str(window.settings.value("files/sessions_dir", str(Path.home())))
+
+
+def ask_record_path(window: MainWindow) -> Path | None:
+    name, _ = QFileDialog.getSaveFileName(window, "Record session", _sessions_dir(window), SESSION_FILTER)
+    return _remember_session(window, name, ".mcap")
+
+
+def ask_open_session(window: MainWindow) -> Path | None:
+    name, _ = QFileDialog.getOpenFileName(window, "Open session for replay", _sessions_dir(window), SESSION_FILTER)
+    return _remember_session(window, name, "")
+
+
+def _remember_session(window: MainWindow, name: str, suffix: str) -> Path | None:
+    if not name:
+        return None
+    path = Path(name)
+    if suffix and not path.suffix:
+        path = path.with_suffix(suffix)
+    window.settings.setValue("files/sessions_dir", str(path.parent))
+    return path
+
+
 def show_about(parent: QWidget) -> None:
     QMessageBox.about(parent, "About SlamDesk", about_text())

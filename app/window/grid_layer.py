@@ -28,7 +28,7 @@ from core.grid import GridMap
 REFRESH_S = 0.25  # about 4 Hz: the map gains a few cells per frame, nobody sees the difference
 LOGODDS_SPAN = 4.0  # |log-odds| at which a cell is drawn fully free or fully occupied
 UNKNOWN_BAND = 0.05  # |log-odds| below this is "never seen" and drawn in the unknown grey
-UNKNOWN_RGBA = (128, 128, 128, 110)  # neutral and a little transparent, so unexplored space stays quiet
+UNKNOWN_RGBA = (128, 128, 128, 90)  # neutral and a little transparent, so unexplored space stays quiet
 FREE_RGB = (235, 235, 228)
 OCCUPIED_RGB = (20, 20, 28)
 

@@ -25,6 +25,7 @@ class TeleopKeys(QObject):
         super().__init__(window)
         self._controller = controller
         self._window = window
+        self.enabled = True  # off during a replay: nothing to drive
 
     def eventFilter(self, watched: QObject, event: QEvent) -> bool:  # noqa: N802 - Qt override
         kind = event.type()
@@ -34,7 +35,7 @@ class TeleopKeys(QObject):
             return False
         if kind not in (QEvent.Type.KeyPress, QEvent.Type.KeyRelease) or not isinstance(event, QKeyEvent):
             return False
-        if not self._applies():
+        if not self.enabled or not self._applies():
             return False
         return self._handle(event, kind == QEvent.Type.KeyPress)
 

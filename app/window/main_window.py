@@ -26,8 +26,11 @@ from app.window.log_bridge import QtLogHandler
 from app.window.map_view import MapView
 from app.window.model import SessionModel
 from app.window.param_panel import ParamPanel
+from app.window.recording import RecordingStatus
 from app.window.records import FrameUpdate, SourceInfo
+from app.window.replay_source import ReplaySource
 from app.window.session import Session
+from app.window.session_controls import RecordButton, ReplayBar
 from app.window.slice_plot import SlicePlot
 from app.window.source import SimSource
 from app.window.status import StatusBar
@@ -64,6 +67,8 @@ class MainWindow(QMainWindow):
         self.model = SessionModel()
         self.session = Session(self)
         self.teleop = TeleopController(parent=self)
+        self.record_button = RecordButton()
+        self.replay_path: Path | None = None  # the session being replayed, None when live
         self._build_widgets(params)
         self.actions_by_name = build_menus(self)
         self.estop_button = build_toolbar(self)
@@ -85,6 +90,9 @@ class MainWindow(QMainWindow):
         column = QVBoxLayout(central)
         column.setContentsMargins(0, 0, 0, 0)
         column.addWidget(self.banner)
+        self.replay_bar = ReplayBar()
+        self.replay_bar.hide()
+        column.addWidget(self.replay_bar)
         column.addWidget(self.map, 1)
         self.setCentralWidget(central)
         self.depth_view = DepthView()
@@ -118,6 +126,12 @@ class MainWindow(QMainWindow):
         self.session.opened.connect(self._on_opened)
         self.session.link_changed.connect(self.status.set_link)
         self.session.failed.connect(self._on_failed)
+        self.session.recording.connect(self._on_recording)
+        self.session.restarted.connect(self._on_restarted)
+        self.session.run_complete.connect(self._on_run_complete)
+        self.record_button.toggled.connect(self.set_recording)
+        self.replay_bar.attach(self.session)
+        self.replay_bar.rerun_requested.connect(self.rerun)
         self.teleop.command.connect(self.session.send_command)
         self.params.params_changed.connect(self.session.send_params)
         self.params.load_requested.connect(self.ask_load_params)
@@ -136,13 +150,65 @@ class MainWindow(QMainWindow):
             self.banner.show_message(dialogs.HARDWARE_UNAVAILABLE, "info")
             log.warning("source %s is not available", choice.kind)
             return False
-        self.teleop.stop()
-        self.model.reset()
-        self.session.open(factory, self.params.params, self.tick_interval_ms, stop_at_s, self.teleop.estop)
+        self._open(factory, stop_at_s, replay=None)
         self.settings.setValue("source/world", choice.world)
         self.settings.setValue("source/seed", choice.seed)
         self.banner.hide()
         return True
+
+    def open_session(self, path: Path) -> None:
+        """Replay a recorded session from its start with the current parameters (also: re-run)."""
+        self._open(lambda: ReplaySource(path), None, replay=path)
+        self.replay_bar.start(0.0)
+        self.session.send_speed(float(self.replay_bar.speed.currentData()))
+
+    def _open(self, factory: SourceFactory, stop_at_s: float | None, replay: Path | None) -> None:
+        self.teleop.stop()
+        self.model.reset()
+        self.record_button.setChecked(False)
+        self.replay_path = replay
+        for widget in (self.teleop_panel, self.actions_by_name["autopilot"], self.record_button,
+                       self.actions_by_name["record"]):
+            widget.setEnabled(replay is None)  # teleop is meaningless in a replay; a replay is not re-recorded
+        self._keys.enabled = replay is None
+        if replay is None:
+            self.replay_bar.hide()
+        self.session.open(factory, self.params.params, self.tick_interval_ms, stop_at_s, self.teleop.estop)
+
+    def ask_open_session(self) -> None:
+        path = dialogs.ask_open_session(self)
+        if path is not None:
+            self.open_session(path)
+
+    def set_recording(self, on: bool) -> None:
+        path = dialogs.ask_record_path(self) if on else None
+        self.start_recording(path) if on and path is not None else self.stop_recording()
+
+    def start_recording(self, path: Path) -> None:
+        self.session.start_recording(path)
+        self.record_button.show_on(True, self.actions_by_name["record"])
+
+    def stop_recording(self) -> None:
+        self.session.stop_recording()
+        self.record_button.show_on(False, self.actions_by_name["record"])
+
+    def _on_recording(self, status: RecordingStatus) -> None:
+        self.record_button.show_status(status)
+        self.record_button.show_on(status.active, self.actions_by_name["record"])
+        if status.error:
+            self.status.set_warning(f"recording failed: {status.error}")
+
+    def rerun(self) -> None:
+        if self.replay_path is not None:
+            self.open_session(self.replay_path)
+
+    def _on_restarted(self) -> None:
+        self.model.reset(self.model.source)
+        self.map.clear()
+
+    def _on_run_complete(self) -> None:
+        if self.replay_path is not None:
+            self.replay_bar.ended()
 
     def last_choice(self) -> ConnectChoice:
         return ConnectChoice("sim", str(self.settings.value("source/world", "lab")),
@@ -160,12 +226,16 @@ class MainWindow(QMainWindow):
     def _on_opened(self, info: SourceInfo) -> None:
         self.model.reset(info)
         self.map.clear()
+        if info.duration_s is not None:
+            self.replay_bar.start(info.duration_s)
         self.status.set_source(info.name)
         self.map.set_outline(info.outline_xy_m)
         self.slice_plot.set_field_of_view(info.intrinsics)
 
     def _on_update(self, update: FrameUpdate) -> None:
         self.model.accept(update)  # cheap: drawing waits for the redraw timer
+        if self.replay_path is not None:
+            self.replay_bar.show_position(update.sim_time_s)
 
     def _on_failed(self, message: str) -> None:
         self.teleop.stop()  # also sends (0, 0); the worker has already halted the robot

@@ -22,7 +22,7 @@ from core.records import LineLandmark
 DASH = pg.QtCore.Qt.PenStyle.DashLine
 DOT = pg.QtCore.Qt.PenStyle.DotLine
 LINE_RGB = (0, 215, 200)  # line landmarks: teal, apart from the red spikes and the blue SLAM path
-GRID_OPACITY_PERCENT = 70
+GRID_OPACITY_PERCENT = 80
 
 
 class MapView(QWidget):
@@ -36,7 +36,7 @@ class MapView(QWidget):
         item.showGrid(x=True, y=True, alpha=0.2)
         item.setLabel("bottom", "x (m, start frame)")
         item.setLabel("left", "y (m)")
-        add_legend(item, (8, 8))
+        add_legend(item, (8, 8), columns=2)  # 15 entries: one column covered a third of the room
         cache_axes(item)
         self._make_layers(item)
         self.follow = QCheckBox("Follow robot")

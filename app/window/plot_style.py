@@ -8,8 +8,9 @@ from PySide6.QtWidgets import QGraphicsItem
 LEGEND_BRUSH = (20, 20, 24, 170)  # dark and translucent: the map under the legend stays visible
 
 
-def add_legend(item: pg.PlotItem, offset: tuple[int, int]) -> pg.LegendItem:
-    legend = item.addLegend(offset=offset, labelTextSize="8pt", brush=pg.mkBrush(*LEGEND_BRUSH))
+def add_legend(item: pg.PlotItem, offset: tuple[int, int], columns: int = 1) -> pg.LegendItem:
+    legend = item.addLegend(offset=offset, labelTextSize="8pt", brush=pg.mkBrush(*LEGEND_BRUSH),
+                            colCount=columns)
     legend.setCacheMode(QGraphicsItem.CacheMode.DeviceCoordinateCache)  # it never changes once built
     return legend  # type: ignore[no-any-return]
 

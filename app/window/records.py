@@ -18,6 +18,7 @@ class Link:
     CONNECTING = "connecting"
     RUNNING = "running"
     PAUSED = "paused"
+    ENDED = "end of session"
     ERROR = "error"
     CLOSED = "closed"
 
@@ -31,6 +32,7 @@ class SourceInfo:
     intrinsics: Intrinsics
     # The world's walls in the start frame, NaN-separated polylines (simulator only).
     outline_xy_m: NDArray[np.float64] | None = None
+    duration_s: float | None = None  # a recorded session's length; None for live sources
 
 
 @dataclass(frozen=True, slots=True)

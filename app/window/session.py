@@ -27,6 +27,8 @@ class Session(QObject):
     link_changed = Signal(str)
     failed = Signal(str)
     run_complete = Signal()
+    restarted = Signal()
+    recording = Signal(object)  # RecordingStatus
 
     # Outgoing, connected to the worker's slots (queued: the worker lives in another thread).
     _command = Signal(float, float)
@@ -35,6 +37,11 @@ class Session(QObject):
     _autopilot = Signal(object)
     _paused = Signal(bool)
     _stop = Signal()
+    _record = Signal(object)
+    _stop_record = Signal()
+    _speed = Signal(float)
+    _step = Signal()
+    _seek = Signal(float)
 
     def __init__(self, parent: QObject | None = None) -> None:
         super().__init__(parent)
@@ -65,7 +72,10 @@ class Session(QObject):
         return [
             (worker.update_ready, self.update_ready), (worker.opened, self.opened),
             (worker.link_changed, self.link_changed), (worker.failed, self.failed),
-            (worker.run_complete, self.run_complete),
+            (worker.run_complete, self.run_complete), (worker.restarted, self.restarted),
+            (worker.recording, self.recording), (self._record, worker.start_recording),
+            (self._stop_record, worker.stop_recording), (self._speed, worker.set_speed),
+            (self._step, worker.step_once), (self._seek, worker.seek),
             (self._command, worker.set_command), (self._params, worker.set_params),
             (self._estop, worker.set_estop), (self._autopilot, worker.set_autopilot),
             (self._paused, worker.set_paused), (self._stop, worker.stop),
@@ -113,3 +123,18 @@ class Session(QObject):
 
     def send_paused(self, paused: bool) -> None:
         self._paused.emit(paused)
+
+    def start_recording(self, path: object) -> None:
+        self._record.emit(path)
+
+    def stop_recording(self) -> None:
+        self._stop_record.emit()
+
+    def send_speed(self, speed: float) -> None:
+        self._speed.emit(speed)
+
+    def send_step(self) -> None:
+        self._step.emit()
+
+    def send_seek(self, session_s: float) -> None:
+        self._seek.emit(session_s)

@@ -14,7 +14,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from app.window.records import SourceInfo
-from core.records import DepthFrame, OdomDelta, Pose2D, frozen_array
+from core.records import DepthFrame, OdomDelta, Pose2D, Truth, frozen_array
 from drivers.sim.lab import FRAME_DT_S, SimLab
 from drivers.sim.world import World, load_world
 
@@ -26,6 +26,7 @@ class SourceTick:
     frame: DepthFrame
     odom: OdomDelta
     truth: Pose2D | None  # start frame
+    record_truth: Truth | None = None  # world frame, as a session records it
 
 
 class FrameSource(Protocol):
@@ -56,7 +57,7 @@ class SimSource:
 
     def tick(self, v_mps: float, omega_radps: float) -> SourceTick:
         tick = self._lab.tick(v_mps, omega_radps)
-        return SourceTick(tick.frame, tick.odom, tick.truth.pose.relative_to(self._world.start))
+        return SourceTick(tick.frame, tick.odom, tick.truth.pose.relative_to(self._world.start), tick.truth)
 
     def stop(self) -> None:
         self._lab.link.drive(0.0, 0.0)

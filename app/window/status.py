@@ -10,7 +10,7 @@ from PySide6.QtWidgets import QLabel, QStatusBar, QWidget
 from app.window.records import FrameUpdate, Link
 
 REFRESH_S = 0.2
-LINK_COLOURS = {Link.RUNNING: "#2e9d4a", Link.CONNECTING: "#c9a100", Link.PAUSED: "#c9a100",
+LINK_COLOURS = {Link.RUNNING: "#2e9d4a", Link.CONNECTING: "#c9a100", Link.PAUSED: "#c9a100", Link.ENDED: "#24527a",
                 Link.ERROR: "#d02020", Link.CLOSED: "#777777"}
 
 

@@ -12,10 +12,12 @@ import logging
 import math
 import time
 from collections.abc import Callable
+from pathlib import Path
 
 from PySide6.QtCore import QObject, Qt, QTimer, Signal, Slot
 
-from app.window.records import FrameUpdate, Link
+from app.window.recording import RecordingStatus, RecordingTap
+from app.window.records import FrameUpdate, Link, SourceInfo
 from app.window.source import FrameSource
 from core.params import SlamParams
 from core.pipeline import SlamState, StepInputs, step
@@ -33,7 +35,9 @@ class SlamWorker(QObject):
     opened = Signal(object)  # SourceInfo
     link_changed = Signal(str)
     failed = Signal(str)
-    run_complete = Signal()  # stop_at_s reached
+    run_complete = Signal()  # stop_at_s reached, or the end of a replayed session
+    restarted = Signal()  # SLAM state was reset (a replay seek): the window forgets what it drew
+    recording = Signal(object)  # RecordingStatus
     finished = Signal()
 
     def __init__(self, factory: SourceFactory, params: SlamParams, tick_interval_ms: int = 33,
@@ -47,7 +51,9 @@ class SlamWorker(QObject):
         self._deadman_s = deadman_s
         self._clock = clock  # injectable so the dead-man can be tested without waiting
         self._source: FrameSource | None = None
+        self._info: SourceInfo | None = None
         self._intrinsics: Intrinsics | None = None
+        self._tap: RecordingTap | None = None
         self._timer: QTimer | None = None
         self._state = SlamState()
         self._command = (0.0, 0.0)
@@ -66,7 +72,7 @@ class SlamWorker(QObject):
         try:
             self._source = self._factory()
             info = self._source.info()
-            self._intrinsics = info.intrinsics
+            self._info, self._intrinsics = info, info.intrinsics
             self.opened.emit(info)
         except Exception as error:  # noqa: BLE001 - any failure to open is reported, not raised
             log.exception("could not open the source")
@@ -112,9 +118,50 @@ class SlamWorker(QObject):
             self._timer.start()
             self.link_changed.emit(Link.RUNNING)
 
+    # --- recording and replay ----------------------------------------------------------
+    @Slot(object)
+    def start_recording(self, path: Path) -> None:
+        if self._info is None or self._tap is not None:
+            return
+        try:
+            self._tap = RecordingTap(path, self._info, self._params, self.recording.emit)
+        except (OSError, ValueError) as error:
+            log.error("could not start recording %s: %s", path, error)
+            self.recording.emit(RecordingStatus(path, 0.0, 0, 0, 0, False, str(error)))
+
+    @Slot()
+    def stop_recording(self) -> None:
+        tap, self._tap = self._tap, None
+        if tap is not None:
+            tap.close()
+
+    @Slot(float)
+    def set_speed(self, speed: float) -> None:
+        """Replay speed: frames every frame period / speed; infinity means as fast as possible."""
+        if self._timer is None or self._source is None or speed <= 0:
+            return
+        interval = 0 if math.isinf(speed) else round(1000.0 * self._source.frame_dt_s / speed)
+        self._timer.setInterval(interval)
+
+    @Slot()
+    def step_once(self) -> None:
+        if self._timer is not None and not self._timer.isActive():
+            self._tick()
+
+    @Slot(float)
+    def seek(self, session_s: float) -> None:
+        seekable = getattr(self._source, "seek", None)
+        if seekable is None:
+            return
+        seekable(session_s)
+        self._state = SlamState()  # the map restarts from the frame sought
+        self.restarted.emit()
+        self.step_once()  # show where the seek landed, even while paused
+
     @Slot()
     def stop(self) -> None:
         """Stop the robot, close the source and end the thread's event loop."""
+        self.stop_recording()
         if self._timer is not None:
             self._timer.stop()
         if self._source is not None:
@@ -150,11 +197,16 @@ class SlamWorker(QObject):
         try:
             tick = source.tick(*command)
             self._state, result = step(self._state, StepInputs(tick.frame, tick.odom, intrinsics), params)
+            if self._tap is not None:
+                self._tap.record(tick, command, params)
+        except EOFError:  # the end of a replayed session: not an error
+            self._end_of_session()
+            return
         except Exception as error:  # noqa: BLE001 - a failing frame must not kill the app
             log.exception("worker tick failed")
             self._fail(f"{type(error).__name__}: {error}")
             return
-        self._sim_time_s += source.frame_dt_s
+        self._sim_time_s = float(getattr(source, "position_s", self._sim_time_s + source.frame_dt_s))
         self._measure_rate()
         update = FrameUpdate(result, tick.truth, command, params, self._sim_time_s, self._rate_hz)
         self.update_ready.emit(update)
@@ -163,6 +215,12 @@ class SlamWorker(QObject):
                 self._timer.stop()
             source.stop()
             self.run_complete.emit()
+
+    def _end_of_session(self) -> None:
+        if self._timer is not None:
+            self._timer.stop()
+        self.link_changed.emit(Link.ENDED)
+        self.run_complete.emit()
 
     def _measure_rate(self) -> None:
         now = time.perf_counter()
