@@ -53,3 +53,17 @@ def test_bad_drive_file_names_the_step(tmp_path: Path, capsys: pytest.CaptureFix
     script.write_text("steps = [{ forward_m = 1.0 }, { fly_m = 2 }]\n")
     assert main(["sim", "--drive", str(script), "--out", str(tmp_path)]) == 2
     assert "bad.toml: steps[1]: unknown step 'fly_m'" in capsys.readouterr().err
+
+
+def test_sim_record_then_replay_gives_the_same_figures(tmp_path: Path) -> None:
+    session = tmp_path / "s.mcap"
+    live, replay = tmp_path / "live", tmp_path / "replay"
+    assert main(["sim", "--drive", "loop", "--seconds", "3", "--seed", "3", "--quiet", "--record", str(session),
+                 "--out", str(live)]) == 0
+    assert main(["replay", str(session), "--out", str(replay)]) == 0
+    a = json.loads((live / "metrics.json").read_text())
+    b = json.loads((replay / "metrics.json").read_text())
+    assert a["frames"] == b["frames"] == 90
+    assert a["ate_rmse_m"]["slam"] == pytest.approx(b["ate_rmse_m"]["slam"], abs=1e-9)
+    assert (live / "trajectory_est.tum").read_text() == (replay / "trajectory_est.tum").read_text()
+    assert main(["sim", "--seconds", "1", "--record", str(session), "--out", str(live)]) == 2  # never overwrite

@@ -8,12 +8,16 @@ import math
 import sys
 import time
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 from app.headless import BACKENDS, run_sim, summarise, with_backend, write_outputs
 from core.params import SlamParams, load_params
 from drivers.sim.drive_script import load_drive
-from drivers.sim.lab import LinkFactory, SimLab
-from drivers.sim.world import load_world
+from drivers.sim.lab import LinkFactory, SimLab, SimTick
+from drivers.sim.world import World, load_world
+
+if TYPE_CHECKING:
+    from drivers.session import SessionRecorder
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
@@ -29,6 +33,8 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--direct", action="store_true",
                         help="read the simulated encoders in-process instead of over the serial OI link (tests)")
     parser.add_argument("--quiet", action="store_true", help="no progress bar")
+    parser.add_argument("--record", type=Path, default=None, metavar="FILE.mcap",
+                        help="also record the session (an existing file is an error)")
 
 
 def build_params(args: argparse.Namespace) -> SlamParams:
@@ -48,22 +54,49 @@ def run(args: argparse.Namespace) -> int:
     lab = SimLab(world, args.seed, link_factory=None if args.direct else _serial_link_factory())
     progress = None if args.quiet or not sys.stderr.isatty() else _progress_bar
     start = time.perf_counter()
+    recorder = _recorder(args, world, script.name, params, lab) if args.record is not None else None
+    on_tick = None
+    if recorder is not None:
+        def on_tick(tick: SimTick, v: float, omega: float) -> None:
+            recorder.record_cmd_vel(tick.frame.stamp_s, v, omega)
+            recorder.record_frame(tick.frame, tick.odom, None, tick.truth)
     try:
-        record, state = run_sim(lab, script, seconds, params, progress)
+        record, state = run_sim(lab, script, seconds, params, progress, on_tick=on_tick)
     finally:
         lab.close()
+        if recorder is not None:
+            recorder.close()
     wall = time.perf_counter() - start
     summary = summarise(record, state, wall, {
         "world": world.name, "drive": script.name, "seed": args.seed, "backend": args.backend,
         "seconds": seconds, "path_length_m": round(script.path_length_m, 3),
         "link": "direct" if args.direct else "serial",
         "bump_frames": lab.bump_frames,
+        "record_dropped_frames": recorder.dropped_frames if recorder is not None else 0,
     }, world.spike_truth_xy_m)
     write_outputs(args.out, record, state, summary)
     if progress is not None:
         print(file=sys.stderr)
     print(json.dumps({k: summary[k] for k in ("frames", "ate_rmse_m", "heading_err_pct", "landmarks", "nees_mean")}))
     return 0
+
+
+def _recorder(args: argparse.Namespace, world: World, drive: str, params: SlamParams, lab: SimLab) -> SessionRecorder:
+    from drivers.session import SessionRecorder
+
+    return SessionRecorder(args.record, source=f"simulated {world.name} (seed {args.seed})",
+                           app_version=app_version(), params=params, intrinsics=lab.intrinsics,
+                           truth_landmarks_xy_m=world.spike_truth_xy_m,
+                           metadata={"world": world.name, "drive": drive, "seed": args.seed, "backend": args.backend})
+
+
+def app_version() -> str:
+    from importlib.metadata import PackageNotFoundError, version
+
+    try:
+        return version("slamdesk")
+    except PackageNotFoundError:  # running from a source tree that was not installed
+        return "unknown"
 
 
 def _serial_link_factory() -> LinkFactory:
