@@ -18,12 +18,28 @@ from core.records import DepthFrame, Intrinsics, Scan, frozen_array
 
 @dataclass(frozen=True, slots=True)
 class Blanked:
-    """A depth image with its masks. Bad data is marked, not deleted (seed 000)."""
+    """A depth image with its masks. Bad data is marked, not deleted (seed 000).
+
+    Metric depth is made on demand, for the rows a stage needs (the slice needs
+    one, the band scan every other one): converting all 300k pixels every frame
+    cost more than the spike detector.
+    """
 
     stamp_s: float
-    depth_m: NDArray[np.float32]  # metres, NaN where human or bad
+    depth_mm: NDArray[np.uint16]
     human: NDArray[np.bool_]
     bad: NDArray[np.bool_]
+
+    def rows_m(self, rows: slice | int) -> NDArray[np.float32]:
+        """Depth in metres of some rows, NaN where a person or bad data was blanked."""
+        out = self.depth_mm[rows].astype(np.float32) * np.float32(0.001)
+        out[self.human[rows] | self.bad[rows]] = np.nan
+        return out
+
+    @property
+    def depth_m(self) -> NDArray[np.float32]:
+        """The whole image in metres, NaN where blanked."""
+        return self.rows_m(slice(None))
 
 
 @dataclass(frozen=True, slots=True)
@@ -44,9 +60,7 @@ def blank(frame: DepthFrame) -> Blanked:
     bad = depth_mm == 0
     human = frame.player_index > 0 if frame.player_index is not None else np.zeros_like(bad)
     human &= ~bad
-    depth_m = depth_mm.astype(np.float32) * np.float32(0.001)
-    depth_m[bad | human] = np.nan
-    return Blanked(frame.stamp_s, frozen_array(depth_m), frozen_array(human), frozen_array(bad))
+    return Blanked(frame.stamp_s, frozen_array(depth_mm), frozen_array(human), frozen_array(bad))
 
 
 def column_lateral(k: Intrinsics) -> NDArray[np.float64]:
@@ -68,7 +82,7 @@ def to_points(blanked: Blanked, k: Intrinsics, params: DepthParams) -> NDArray[n
 def slice_row(blanked: Blanked, k: Intrinsics, params: DepthParams) -> SlicePoints:
     """The horizontal slice of seed 000: one image row as points in the robot frame."""
     row = min(max(params.slice_row, 0), k.height_px - 1)
-    z = blanked.depth_m[row].astype(float)
+    z = blanked.rows_m(row).astype(float)
     return SlicePoints(
         blanked.stamp_s, row, frozen_array(z), frozen_array(z * column_lateral(k)),
         frozen_array(blanked.human[row]), frozen_array(blanked.bad[row]),
@@ -86,7 +100,7 @@ def band_scan(blanked: Blanked, k: Intrinsics, params: DepthParams, range_min_m:
     Every `band_row_step`-th row is used: a low box still covers many rows.
     """
     rows = slice(0, k.height_px, params.band_row_step)
-    z = blanked.depth_m[rows]
+    z = blanked.rows_m(rows)
     down = (np.arange(k.height_px, dtype=np.float32)[rows] - np.float32(k.cy_px)) / np.float32(k.fy_px)
     height = np.float32(params.camera_height_m) - z * down[:, None]
     in_band = (height >= params.band_floor_m) & (height <= params.band_ceiling_m)

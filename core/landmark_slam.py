@@ -33,6 +33,10 @@ from core.spikes import Spikes, spikes
 
 Array = NDArray[np.float64]
 ASSOCIATIONS = ("ids", "ours")
+# With known ids the gate only has to catch gross misreads: the 2-dof chi-square at p = 1e-6. The
+# association gate (association.mahalanobis_chi2, ~9.2) would also refuse true sightings whenever the
+# filter is briefly overconfident, and a refused landmark then drifts away from its sightings.
+KNOWN_ID_GATE_CHI2 = 27.6
 
 
 @dataclass(frozen=True, slots=True)
@@ -80,8 +84,8 @@ def observe_known(state: SlamState, stamp_s: float, ids: Sequence[int], ranges: 
     """Known association: sightings of mapped ids update the filter, a new id becomes a landmark.
 
     Real sightings include misreads (a wrong range, a barcode read across the
-    room), so an update whose squared Mahalanobis distance exceeds the
-    association gate (`association.mahalanobis_chi2`) is refused and counted.
+    room), so an update whose squared Mahalanobis distance exceeds
+    `KNOWN_ID_GATE_CHI2` is refused and counted.
     """
     ranges, bearings = np.asarray(ranges, dtype=float), np.asarray(bearings, dtype=float)
     index_of = {m.landmark_id: i for i, m in enumerate(state.meta)}
@@ -93,8 +97,7 @@ def observe_known(state: SlamState, stamp_s: float, ids: Sequence[int], ranges: 
         j = index_of.get(int(lid))
         if j is None:
             continue
-        if _mahalanobis2(pred, j, float(ranges[row]), float(bearings[row]), params) > \
-                params.association.mahalanobis_chi2:
+        if _mahalanobis2(pred, j, float(ranges[row]), float(bearings[row]), params) > KNOWN_ID_GATE_CHI2:
             rejected += 1
             continue
         matched.append(j)

@@ -95,37 +95,46 @@ def extract_lines(points: SlicePoints, params: LineParams, rng: np.random.Genera
     return Lines(tuple(found))
 
 
+def fit_tls_many(sx: Matrix, sy: Matrix) -> tuple[Matrix, Matrix, Matrix]:
+    """`fit_tls` for many samples at once: rows of sx, sy are samples. Returns rho, alpha, rms arrays."""
+    mx, my = sx.mean(axis=1), sy.mean(axis=1)
+    dx, dy = sx - mx[:, None], sy - my[:, None]
+    sxx, syy, sxy = (dx * dx).sum(axis=1), (dy * dy).sum(axis=1), (dx * dy).sum(axis=1)
+    alpha = 0.5 * np.arctan2(-2.0 * sxy, syy - sxx)
+    c, s = np.cos(alpha), np.sin(alpha)
+    rho = mx * c + my * s
+    rms = np.sqrt(np.mean((dx * c[:, None] + dy * s[:, None]) ** 2, axis=1))
+    flip = rho < 0
+    return np.where(flip, -rho, rho), np.where(flip, alpha + math.pi, alpha), rms
+
+
 def _best_line(x: Matrix, y: Matrix, remaining: NDArray[np.bool_], params: LineParams,
                rng: np.random.Generator) -> tuple[LineFeature | None, NDArray[np.bool_]]:
+    """One greedy round: all RANSAC samples of this round scored at once, the best refit."""
     idx = np.flatnonzero(remaining)
     n = params.sample_points
     if idx.size < max(n, params.min_points):
         return None, remaining
-    best: tuple[int, float, float, NDArray[np.bool_]] | None = None
-    for _ in range(params.iterations):
-        start = int(rng.integers(0, idx.size - n + 1))
-        sample = idx[start: start + n]
-        if sample[-1] - sample[0] > 2 * n:  # consecutive in the scan, not across a gap
-            continue
-        rho, alpha, rms = fit_tls(x[sample], y[sample])
-        if rms > params.inlier_m:
-            continue
-        distance = np.abs(x * math.cos(alpha) + y * math.sin(alpha) - rho)
-        consensus = remaining & (distance <= params.inlier_m)
-        count = int(consensus.sum())
-        if count >= params.min_points and (best is None or count > best[0]):
-            best = (count, rho, alpha, consensus)
-    if best is None:
+    starts = rng.integers(0, idx.size - n + 1, size=params.iterations)
+    samples = idx[starts[:, None] + np.arange(n)[None, :]]  # runs of consecutive good points
+    rho_s, alpha_s, rms_s = fit_tls_many(x[samples], y[samples])
+    usable = (samples[:, -1] - samples[:, 0] <= 2 * n) & (rms_s <= params.inlier_m)  # no gap, really a line
+    distance = np.abs(x[None, :] * np.cos(alpha_s)[:, None] + y[None, :] * np.sin(alpha_s)[:, None] - rho_s[:, None])
+    consensus = remaining[None, :] & (distance <= params.inlier_m)
+    counts = np.where(usable, consensus.sum(axis=1), 0)
+    best = int(np.argmax(counts))
+    if counts[best] < params.min_points:
         return None, remaining
-    _, rho_s, alpha_s, consensus = best
-    cx, cy = x[consensus], y[consensus]
+    chosen = consensus[best]
+    cx, cy = x[chosen], y[chosen]
     rho, alpha, rms = fit_tls(cx, cy)
     if r_squared(cx, cy, rho, alpha) < params.min_r2:
-        rho, alpha = rho_s, alpha_s  # seed 002: keep the sample line when the consensus fit is poor
+        # seed 002: keep the sample line when the consensus fit is poor
+        rho, alpha = normalise(float(rho_s[best]), float(alpha_s[best]))
     feature = _feature(cx, cy, rho, alpha, rms, params)
     if feature is None:
         return None, remaining
-    return feature, consensus
+    return feature, chosen
 
 
 def _feature(x: Matrix, y: Matrix, rho: float, alpha: float, rms: float, params: LineParams) -> LineFeature | None:

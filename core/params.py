@@ -151,6 +151,7 @@ class GridParams(Section):
     beyond_range_free_m: float = param(0.0, lo=0.0, hi=10.0, step=0.1, unit="m",
                                        label="Free space cleared by no-return beams")
     beam_step: int = param(2, lo=1, hi=16, step=1, unit="beams", label="Free-space beam decimation")
+    every_frames: int = param(3, lo=1, hi=30, step=1, unit="frames", label="Grid update every")
 
 
 SECTIONS: tuple[type[Section], ...] = (DepthParams, SpikeParams, AssociationParams, EkfParams, LineParams,

@@ -100,7 +100,7 @@ def spikes(points: SlicePoints, params: SpikeParams) -> Spikes:
     protruding = has_both & (r + margin < r[left_c]) & (r + margin < r[right_c])
     candidates = np.flatnonzero(protruding)
     diff = slope_differences(px, py, candidates, left_c[candidates], right_c[candidates])
-    keep = _suppress_neighbours(candidates, r, phi * r, params.neighbor_gap_m)
+    keep = _suppress_neighbours(candidates, r, phi, params.neighbor_gap_m)
     accepted = keep & (diff > params.slope_diff_rad)
     rejected = ~accepted & keep
     acc_idx = candidates[accepted]
@@ -120,20 +120,17 @@ def _median3(values: NDArray[np.float64]) -> NDArray[np.float64]:
     return out
 
 
-def _suppress_neighbours(candidates: NDArray[np.int64], r: NDArray[np.float64], s: NDArray[np.float64],
+def _suppress_neighbours(candidates: NDArray[np.int64], r: NDArray[np.float64], phi: NDArray[np.float64],
                          gap: float) -> NDArray[np.bool_]:
-    """Keep a candidate only if no candidate within `gap` along the slice is closer to the robot."""
-    keep = np.ones(candidates.size, dtype=bool)
+    """Keep a candidate only if no candidate within `gap` sideways (at its range) is closer to the robot.
+
+    Candidates are few (tens), so all pairs are compared at once.
+    """
     if candidates.size < 2:
-        return keep
-    sc, rc = s[candidates], r[candidates]
-    # Candidates form runs on one object; compare each with its run neighbours in both directions.
-    for shift in range(1, candidates.size):
-        near = sc[shift:] - sc[:-shift] < gap
-        if not np.any(near):
-            break
-        a = np.flatnonzero(near)
-        b = a + shift
-        keep[a[rc[b] < rc[a]]] = False
-        keep[b[rc[a] <= rc[b]]] = False
-    return keep
+        return np.ones(candidates.size, dtype=bool)
+    pc, rc = phi[candidates], r[candidates]
+    within = np.abs(pc[None, :] - pc[:, None]) <= (gap / rc)[:, None]  # row i: who is near candidate i
+    order = np.arange(candidates.size)
+    # A closer neighbour wins; on a tie the one further left does.
+    beaten = (rc[None, :] < rc[:, None]) | ((rc[None, :] == rc[:, None]) & (order[None, :] < order[:, None]))
+    return ~np.any(within & beaten, axis=1)  # type: ignore[no-any-return]
