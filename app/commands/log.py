@@ -27,8 +27,8 @@ from app.headless import BACKENDS
 from core.landmark_slam import (
     ASSOCIATIONS,
     DeadReckoningMap,
-    id_repairs,
     LandmarkStep,
+    id_repairs,
     observe,
     predict,
     score_by_id,

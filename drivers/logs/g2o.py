@@ -13,7 +13,7 @@ import numpy as np
 
 from core.records import Pose2D, frozen_array
 from drivers.logs.records import GraphEdge, GraphVertex
-from drivers.logs.text import LogFormatError, LineReader, parse_floats, parse_int
+from drivers.logs.text import LineReader, LogFormatError, parse_floats, parse_int
 
 
 class G2oReader:

@@ -34,11 +34,11 @@ def open_text(path: Path) -> IO[str]:
         magic = probe.read(3)
     raw: IO[bytes]
     if magic == b"BZh":
-        raw = bz2.open(path, "rb")
+        raw = bz2.open(path, "rb")  # noqa: SIM115 (returned open, closed by the caller)
     elif magic[:2] == b"\x1f\x8b":
-        raw = gzip.open(path, "rb")
+        raw = gzip.open(path, "rb")  # type: ignore[assignment]  # noqa: SIM115
     else:
-        raw = path.open("rb")
+        raw = path.open("rb")  # noqa: SIM115
     # Latin-1 never fails to decode, so a stray byte is reported by the parser with its line number.
     return io.TextIOWrapper(raw, encoding="latin-1", newline=None)
 

@@ -1,0 +1,55 @@
+"""`slamdesk log` and `slamdesk relations` through the command line, on the Radish excerpt in tests/data."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import pytest
+
+from app.cli import main
+
+EXCERPT = Path(__file__).resolve().parent / "data" / "intel_excerpt.clf"
+
+
+def test_log_writes_the_usual_outputs_with_the_logs_stamps(tmp_path: Path) -> None:
+    out = tmp_path / "run"
+    assert main(["log", str(EXCERPT), "--quiet", "--out", str(out)]) == 0
+    metrics = json.loads((out / "metrics.json").read_text())
+    assert metrics["frames"] == 131 and metrics["skipped_lines"] == 0
+    stamps = [float(line.split()[0]) for line in (out / "trajectory_est.tum").read_text().splitlines()]
+    assert stamps[0] == pytest.approx(976052857.337530) and len(stamps) == 131
+    assert (out / "trajectory_odom.tum").is_file() and (out / "landmarks.csv").is_file()
+
+
+def test_kinect_crop_runs_and_relations_score_the_trajectory(tmp_path: Path) -> None:
+    out = tmp_path / "crop"
+    assert main(["log", str(EXCERPT), "--quiet", "--fov-deg", "57", "--range-m", "0.6:6", "--out", str(out)]) == 0
+    metrics = json.loads((out / "metrics.json").read_text())
+    assert metrics["fov_deg"] == 57 and metrics["range_m"] == [0.6, 6.0]
+    # relations generated from the odometry trajectory itself: the odometry scores zero against them
+    rows = [list(map(float, line.split())) for line in (out / "trajectory_odom.tum").read_text().splitlines()]
+    rel = tmp_path / "odom.relations"
+    import math
+
+    lines = []
+    for a, b in zip(rows[:-10], rows[10:], strict=True):
+        ya, yb = 2 * math.atan2(a[6], a[7]), 2 * math.atan2(b[6], b[7])
+        dx, dy = b[1] - a[1], b[2] - a[2]
+        c, s = math.cos(ya), math.sin(ya)
+        lines.append(f"{a[0]:.6f} {b[0]:.6f} {c * dx + s * dy:.6f} {-s * dx + c * dy:.6f} 0 0 0 {yb - ya:.6f}")
+    rel.write_text("\n".join(lines) + "\n")
+    result = tmp_path / "rel.json"
+    assert main(["relations", str(out / "trajectory_odom.tum"), str(rel), "--out", str(result)]) == 0
+    scored = json.loads(result.read_text())
+    assert scored["relations"] == len(lines) and scored["trans_mean_m"] < 1e-5
+
+
+def test_bad_input_is_one_line_and_exit_2(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    bad = tmp_path / "bad.clf"
+    bad.write_text("ODOM 1 2 nope 0 0 0 1.0 h 0\n")
+    assert main(["log", str(bad), "--quiet", "--out", str(tmp_path / "o")]) == 2
+    assert "bad.clf:1: ODOM" in capsys.readouterr().err
+    assert main(["log", str(EXCERPT), "--range-m", "6:1", "--out", str(tmp_path / "o")]) == 2
+    assert main(["log", str(tmp_path / "missing.clf"), "--out", str(tmp_path / "o")]) == 2
+    assert main(["relations", str(EXCERPT), str(EXCERPT)]) == 2
