@@ -14,7 +14,7 @@ from drivers.logs.relations import read_relations, read_tum
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("trajectory", type=Path, help="TUM trajectory (e.g. trajectory_est.tum of slamdesk log)")
-    parser.add_argument("relations", type=Path, 
+    parser.add_argument("relations", type=Path,
                         help="relations file: 't1 t2 x y z roll pitch yaw' or 't1 t2 dx dy dyaw'")
     parser.add_argument("--out", type=Path, default=None, help="write the result as JSON here")
     parser.add_argument("--max-gap-s", type=float, default=0.5,
