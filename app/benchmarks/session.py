@@ -13,6 +13,7 @@ from pathlib import Path
 
 from app.headless import FrameInput, run_stream, with_backend
 from core.params import SlamParams
+from drivers.prefetch import prefetched
 from drivers.session import SessionRecorder, open_session
 from drivers.sim.drive_script import load_drive
 from drivers.sim.lab import FRAME_DT_S, SimLab
@@ -60,8 +61,8 @@ def _record(path: Path, seconds: float) -> dict[str, float]:
 def _replay(path: Path, params: SlamParams, name: str) -> dict[str, float]:
     with open_session(path) as session:
         start = time.perf_counter()
-        record, _ = run_stream((FrameInput(f.frame, f.odom, f.intrinsics, f.truth) for f in session.frames()),
-                               params)
+        frames = (FrameInput(f.frame, f.odom, f.intrinsics, f.truth) for f in session.frames())
+        record, _ = run_stream(prefetched(frames), params)
         wall = time.perf_counter() - start
     frames = len(record.stamps_s)
     return {name: round(frames * FRAME_DT_S / wall, 2)}

@@ -18,6 +18,7 @@ from typing import Any
 
 from app.headless import FrameInput, run_stream, summarise, with_backend, write_outputs
 from core.params import SlamParams, load_params
+from drivers.prefetch import prefetched
 from drivers.session import SessionDamagedError, SessionReader, open_session, topics
 
 SUMMARY_KEYS = ("frames", "ate_rmse_m", "heading_err_pct", "landmarks", "nees_mean")
@@ -53,7 +54,7 @@ def run(args: argparse.Namespace) -> int:
         show = not args.quiet and sys.stderr.isatty()
         progress = _progress_bar(total is not None) if show else None
         start = time.perf_counter()
-        record, state = run_stream(_inputs(session, args.start, seen), params, total, progress)
+        record, state = run_stream(prefetched(_inputs(session, args.start, seen)), params, total, progress)
         wall = time.perf_counter() - start
         if progress is not None:
             print(file=sys.stderr)
