@@ -8,6 +8,8 @@ setImage(autoLevels=False); the mask toggles only change the palette.
 
 from __future__ import annotations
 
+import functools
+
 import numpy as np
 import pyqtgraph as pg
 from numpy.typing import NDArray
@@ -41,14 +43,29 @@ def palette(show_human: bool, show_bad: bool) -> NDArray[np.uint8]:
     return lut
 
 
+@functools.cache
+def millimetre_lut(depth_range_m: tuple[float, float] = DEPTH_RANGE_M) -> NDArray[np.uint8]:
+    """Palette index for every possible raw depth in mm (64 KiB, built once)."""
+    lo, hi = depth_range_m
+    mm = np.arange(65536, dtype=np.float64) * 0.001
+    scaled = (mm - lo) * ((HUMAN_INDEX - 1) / (hi - lo))
+    lut = np.clip(scaled, 0, HUMAN_INDEX - 1).astype(np.uint8)
+    lut.flags.writeable = False
+    return lut  # type: ignore[no-any-return]
+
+
 def indexed(blanked: Blanked, stride: int = STRIDE,
             depth_range_m: tuple[float, float] = DEPTH_RANGE_M) -> NDArray[np.uint8]:
-    """Palette indices of a blanked depth image; drawn as an 8-bit indexed image (fast in Qt)."""
-    lo, hi = depth_range_m
-    depth = blanked.depth_m[::stride, ::stride]
-    scaled = (depth - np.float32(lo)) * np.float32((HUMAN_INDEX - 1) / (hi - lo))
-    np.nan_to_num(scaled, copy=False, nan=0.0)  # `scaled` is already a fresh array: no second copy
-    index = np.clip(scaled, 0, HUMAN_INDEX - 1, out=scaled).astype(np.uint8)
+    """Palette indices of a blanked depth image; drawn as an 8-bit indexed image (fast in Qt).
+
+    Straight from the raw millimetres through a lookup table, at the drawn resolution only:
+    `Blanked.depth_m` converts the whole image to float metres, which cost more than the rest
+    of the depth view together. Blanked pixels get their mask colours, as before.
+    """
+    raw = blanked.depth_mm[::stride, ::stride]
+    if raw.dtype != np.uint16:  # the records say uint16 mm; anything else is made so rather than crash
+        raw = np.clip(np.nan_to_num(raw), 0, 65535).astype(np.uint16)
+    index = millimetre_lut(depth_range_m)[raw]
     index[blanked.human[::stride, ::stride]] = HUMAN_INDEX
     index[blanked.bad[::stride, ::stride]] = BAD_INDEX
     return index  # type: ignore[no-any-return]
@@ -102,8 +119,8 @@ class DepthView(QWidget):
     def draw(self, blanked: Blanked, slice_row: int) -> None:
         index = indexed(blanked)
         self.image.setImage(index, autoLevels=False, levels=(0, 255))
-        if blanked.depth_m.shape != self._shape:  # first frame or a new camera: frame it once
-            self._shape = blanked.depth_m.shape
+        if blanked.depth_mm.shape != self._shape:  # first frame or a new camera: frame it once
+            self._shape = blanked.depth_mm.shape
             height, width = self._shape
             self.image.setRect(0, 0, width, height)  # image coordinates stay full-resolution pixels
             view = self.plot.getPlotItem().getViewBox()
@@ -111,5 +128,5 @@ class DepthView(QWidget):
             view.disableAutoRange()  # no bounds recomputation on every new image
         self.slice_line.setValue(slice_row)
         total = blanked.human.size
-        self.counts.setText(f"humans {100.0 * blanked.human.sum() / total:.1f} %   "
-                            f"bad data {100.0 * blanked.bad.sum() / total:.1f} %   slice row {slice_row}")
+        self.counts.setText(f"humans {100.0 * np.count_nonzero(blanked.human) / total:.1f} %   "
+                            f"bad data {100.0 * np.count_nonzero(blanked.bad) / total:.1f} %   slice row {slice_row}")

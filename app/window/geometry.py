@@ -113,34 +113,36 @@ def pair_lines(starts_xy: FloatArray, ends_xy: FloatArray) -> tuple[FloatArray, 
     return xy[:, 0].copy(), xy[:, 1].copy()
 
 
-def _line_frame(rho_m: float, alpha_rad: float) -> tuple[FloatArray, FloatArray, FloatArray]:
-    """Foot of the normal from the origin, the line's direction and its normal."""
-    normal = np.array([math.cos(alpha_rad), math.sin(alpha_rad)])
-    direction = np.array([-normal[1], normal[0]])
-    return rho_m * normal, direction, normal
+class _LineTable:
+    """Line landmarks as arrays (one row per drawable line), so every shape is built in one numpy pass."""
 
+    def __init__(self, lines: Sequence[LineLandmark]) -> None:
+        rows = np.array([(lm.rho_m, lm.alpha_rad, lm.x0_m, lm.y0_m, lm.x1_m, lm.y1_m, lm.var_rho,
+                          lm.cov_rho_alpha, lm.var_alpha) for lm in lines], dtype=float).reshape(-1, 9)
+        rows = rows[np.all(np.isfinite(rows), axis=1)]
+        rho, alpha = rows[:, 0], rows[:, 1]
+        self.normal = np.stack([np.cos(alpha), np.sin(alpha)], axis=1)
+        self.direction = np.stack([-self.normal[:, 1], self.normal[:, 0]], axis=1)
+        self.foot = rho[:, None] * self.normal
+        # The seen extent as positions along the current estimate (the line may have moved since).
+        along0 = np.einsum("ij,ij->i", rows[:, 2:4] - self.foot, self.direction)
+        along1 = np.einsum("ij,ij->i", rows[:, 4:6] - self.foot, self.direction)
+        self.s0, self.s1 = np.minimum(along0, along1), np.maximum(along0, along1)
+        self.var = rows[:, 6:9]
 
-def _extent_along(lm: LineLandmark) -> tuple[float, float] | None:
-    """The seen extent as positions along the current line estimate (it may have moved since)."""
-    ends = np.array([[lm.x0_m, lm.y0_m], [lm.x1_m, lm.y1_m]])
-    if not np.all(np.isfinite(ends)) or not (math.isfinite(lm.rho_m) and math.isfinite(lm.alpha_rad)):
-        return None
-    foot, direction, _ = _line_frame(lm.rho_m, lm.alpha_rad)
-    along = (ends - foot) @ direction
-    return float(along.min()), float(along.max())
+    def __len__(self) -> int:
+        return len(self.foot)
+
+    def at(self, along: FloatArray) -> FloatArray:
+        """Points at `along` (lines x k) on each line: (lines, k, 2)."""
+        return self.foot[:, None, :] + along[:, :, None] * self.direction[:, None, :]  # type: ignore[no-any-return]
 
 
 def line_segments(lines: Sequence[LineLandmark]) -> tuple[FloatArray, FloatArray]:
     """Each line landmark's seen extent, projected on its current (rho, alpha)."""
-    starts, ends = [], []
-    for lm in lines:
-        extent = _extent_along(lm)
-        if extent is None:
-            continue
-        foot, direction, _ = _line_frame(lm.rho_m, lm.alpha_rad)
-        starts.append(foot + extent[0] * direction)
-        ends.append(foot + extent[1] * direction)
-    return pair_lines(np.array(starts), np.array(ends))
+    table = _LineTable(lines)
+    ends = table.at(np.stack([table.s0, table.s1], axis=1))
+    return pair_lines(ends[:, 0], ends[:, 1])
 
 
 def line_sigma_m(lm: LineLandmark, along_m: FloatArray) -> FloatArray:
@@ -150,26 +152,27 @@ def line_sigma_m(lm: LineLandmark, along_m: FloatArray) -> FloatArray:
     variance is var_rho - 2 s cov_rho_alpha + s^2 var_alpha: narrowest near the
     foot, wider where the angle's uncertainty swings the line.
     """
-    var = lm.var_rho - 2.0 * along_m * lm.cov_rho_alpha + along_m * along_m * lm.var_alpha
-    return np.sqrt(np.maximum(var, 0.0))  # type: ignore[no-any-return]
+    return _sigma(np.array([[lm.var_rho, lm.cov_rho_alpha, lm.var_alpha]]), np.asarray(along_m)[None, :])[0]
+
+
+def _sigma(var: FloatArray, along: FloatArray) -> FloatArray:
+    v = var[:, :1] - 2.0 * along * var[:, 1:2] + along * along * var[:, 2:3]
+    return np.sqrt(np.maximum(v, 0.0))  # type: ignore[no-any-return]
 
 
 def line_bands(lines: Sequence[LineLandmark], deviations: float = 2.0,
                samples: int = 9) -> tuple[FloatArray, FloatArray]:
     """Closed outlines of +-`deviations` sigma around each segment, for a filled curve."""
-    shapes = []
-    for lm in lines:
-        extent = _extent_along(lm)
-        if extent is None or not all(math.isfinite(v) for v in (lm.var_rho, lm.cov_rho_alpha, lm.var_alpha)):
-            continue
-        foot, direction, normal = _line_frame(lm.rho_m, lm.alpha_rad)
-        along = np.linspace(extent[0], extent[1], samples)
-        half = deviations * line_sigma_m(lm, along)
-        centre = foot[None, :] + along[:, None] * direction[None, :]
-        outline = np.vstack([centre + half[:, None] * normal, (centre - half[:, None] * normal)[::-1],
-                             centre[:1] + half[0] * normal])
-        shapes.append(outline[:, 0] + 1j * outline[:, 1])
-    return join(shapes)
+    table = _LineTable(lines)
+    if not len(table):
+        return EMPTY
+    t = np.linspace(0.0, 1.0, samples)[None, :]
+    along = table.s0[:, None] + t * (table.s1 - table.s0)[:, None]
+    half = (deviations * _sigma(table.var, along))[:, :, None] * table.normal[:, None, :]
+    centre = table.at(along)
+    outline = np.concatenate([centre + half, (centre - half)[:, ::-1], centre[:, :1] + half[:, :1],
+                              np.full((len(table), 1, 2), np.nan)], axis=1)
+    return outline[..., 0].ravel(), outline[..., 1].ravel()
 
 
 def robot_segments(features: Sequence[LineFeature]) -> tuple[FloatArray, FloatArray]:

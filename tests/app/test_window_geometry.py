@@ -77,3 +77,19 @@ def test_vectorised_landmark_ellipses_match_the_single_ellipse() -> None:
         # The same curve (the start angle may differ by half a turn): compare the sets of points.
         distance = np.abs(outline[:, None] - single[None, :]).min(axis=1)
         assert distance.max() < 1e-9
+
+
+def test_depth_indices_from_millimetres_match_the_metric_path() -> None:
+    from app.window.depth_view import BAD_INDEX, DEPTH_RANGE_M, HUMAN_INDEX, indexed
+    from core.depth import Blanked
+
+    rng = np.random.default_rng(3)
+    mm = rng.integers(0, 6000, (48, 64)).astype(np.uint16)
+    human, bad = rng.random((48, 64)) < 0.1, mm < 400
+    blanked = Blanked(0.0, mm, human, bad)
+    lo, hi = DEPTH_RANGE_M
+    scaled = (blanked.depth_m[::2, ::2] - np.float32(lo)) * np.float32((HUMAN_INDEX - 1) / (hi - lo))
+    expected = np.clip(np.nan_to_num(scaled, nan=0.0), 0, HUMAN_INDEX - 1).astype(np.uint8)
+    expected[human[::2, ::2]] = HUMAN_INDEX
+    expected[bad[::2, ::2]] = BAD_INDEX
+    assert np.array_equal(indexed(blanked), expected)
