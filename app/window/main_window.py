@@ -159,7 +159,7 @@ class MainWindow(QMainWindow):
     def open_session(self, path: Path) -> None:
         """Replay a recorded session from its start with the current parameters (also: re-run)."""
         self._open(lambda: ReplaySource(path), None, replay=path)
-        self.replay_bar.start(0.0)
+        self.replay_bar.start()
         self.session.send_speed(float(self.replay_bar.speed.currentData()))
 
     def _open(self, factory: SourceFactory, stop_at_s: float | None, replay: Path | None) -> None:
@@ -227,7 +227,7 @@ class MainWindow(QMainWindow):
         self.model.reset(info)
         self.map.clear()
         if info.duration_s is not None:
-            self.replay_bar.start(info.duration_s)
+            self.replay_bar.set_duration(info.duration_s)
         self.status.set_source(info.name)
         self.map.set_outline(info.outline_xy_m)
         self.slice_plot.set_field_of_view(info.intrinsics)

@@ -50,7 +50,8 @@ class RecordingTap:
                  report: Callable[[RecordingStatus], None]) -> None:
         self.path = path
         self._recorder = SessionRecorder(path, source=info.name, app_version=app_version(), params=params,
-                                         intrinsics=info.intrinsics, overwrite=True)
+                                         intrinsics=info.intrinsics, overwrite=True,
+                                         metadata={"world": info.world} if info.world else None)
         self._params = params
         self._report = report
         self._started = time.monotonic()

@@ -33,6 +33,7 @@ class SourceInfo:
     # The world's walls in the start frame, NaN-separated polylines (simulator only).
     outline_xy_m: NDArray[np.float64] | None = None
     duration_s: float | None = None  # a recorded session's length; None for live sources
+    world: str | None = None  # the simulator world's name, recorded so a replay can draw its walls
 
 
 @dataclass(frozen=True, slots=True)

@@ -10,7 +10,16 @@ import math
 
 from PySide6.QtCore import Qt, Signal
 from PySide6.QtGui import QAction
-from PySide6.QtWidgets import QComboBox, QHBoxLayout, QLabel, QPushButton, QSlider, QToolButton, QWidget
+from PySide6.QtWidgets import (
+    QComboBox,
+    QHBoxLayout,
+    QLabel,
+    QPushButton,
+    QSlider,
+    QToolButton,
+    QVBoxLayout,
+    QWidget,
+)
 
 from app.window.recording import RecordingStatus
 from app.window.session import Session
@@ -18,7 +27,7 @@ from app.window.session import Session
 RECORD_STYLE = ("QToolButton { padding: 6px 10px; border-radius: 4px; } "
                 "QToolButton:checked { background: #8b1a1a; color: white; font-weight: bold; }")
 SPEEDS = (("0.25×", 0.25), ("0.5×", 0.5), ("1×", 1.0), ("2×", 2.0), ("4×", 4.0), ("8×", 8.0),
-          ("as fast as possible", math.inf))
+          ("fastest", math.inf))  # as fast as possible
 SLIDER_STEPS_PER_S = 10
 
 
@@ -80,6 +89,7 @@ class ReplayBar(QWidget):
         for text, value in SPEEDS:
             self.speed.addItem(text, value)
         self.speed.setCurrentIndex(2)
+        self.speed.setToolTip("Replay speed; \"fastest\" replays as fast as the pipeline runs")
         self.speed.currentIndexChanged.connect(lambda i: self.speed_changed.emit(float(self.speed.itemData(i))))
         self.timeline = QSlider(Qt.Orientation.Horizontal)
         self.timeline.sliderReleased.connect(lambda: self.seek_requested.emit(self.timeline.value()
@@ -90,12 +100,20 @@ class ReplayBar(QWidget):
         self.rerun.clicked.connect(self.rerun_requested)
         for widget in (self.play, self.step, self.speed, self.rerun):
             widget.setFocusPolicy(Qt.FocusPolicy.NoFocus)
-        layout = QHBoxLayout(self)
+        # Two rows: the buttons, then the timeline across the whole map width (the map is narrow).
+        buttons = QHBoxLayout()
+        for part in (self.play, self.step, QLabel("Speed"), self.speed):
+            buttons.addWidget(part)
+        buttons.addStretch(1)
+        buttons.addWidget(self.rerun)
+        track = QHBoxLayout()
+        track.addWidget(self.timeline, 1)
+        track.addWidget(self.time)
+        layout = QVBoxLayout(self)
         layout.setContentsMargins(4, 2, 4, 2)
-        row: tuple[QWidget, ...] = (self.play, self.step, QLabel("Speed"), self.speed, self.timeline, self.time,
-                                    self.rerun)
-        for part in row:
-            layout.addWidget(part, 1 if part is self.timeline else 0)
+        layout.setSpacing(2)
+        layout.addLayout(buttons)
+        layout.addLayout(track)
         self._duration_s = 0.0
         self.step.setEnabled(False)
 
@@ -105,13 +123,16 @@ class ReplayBar(QWidget):
         self.speed_changed.connect(session.send_speed)
         self.seek_requested.connect(session.send_seek)
 
-    def start(self, duration_s: float) -> None:
+    def start(self) -> None:
+        """A replay (re)starts playing from the beginning."""
+        self.play.setChecked(True)
+        self.timeline.setValue(0)
+        self.show()
+
+    def set_duration(self, duration_s: float) -> None:
         self._duration_s = duration_s
         self.timeline.setRange(0, max(1, round(duration_s * SLIDER_STEPS_PER_S)))
-        self.timeline.setValue(0)
-        self.play.setChecked(True)
-        self.show_position(0.0)
-        self.show()
+        self.time.setText(f"{clock_text(self.timeline.value() / SLIDER_STEPS_PER_S)} / {clock_text(duration_s)}")
 
     def show_position(self, position_s: float) -> None:
         if not self.timeline.isSliderDown():  # the operator is dragging: do not pull the handle away

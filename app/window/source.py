@@ -53,7 +53,7 @@ class SimSource:
 
     def info(self) -> SourceInfo:
         return SourceInfo(f"simulated {self._world.name} (seed {self._seed})", True,
-                          self._lab.intrinsics, world_outline(self._world))
+                          self._lab.intrinsics, world_outline(self._world), world=self._world.name)
 
     def tick(self, v_mps: float, omega_radps: float) -> SourceTick:
         tick = self._lab.tick(v_mps, omega_radps)
@@ -66,9 +66,9 @@ class SimSource:
         self._lab.close()
 
 
-def world_outline(world: World) -> NDArray[np.float64]:
-    """Wall segments and leg circles in the start frame as one NaN-separated polyline."""
-    inv = world.start.inverse()
+def world_outline(world: World, origin: Pose2D | None = None) -> NDArray[np.float64]:
+    """Wall segments and leg circles in the frame of `origin` (default: the world's start pose)."""
+    inv = (origin or world.start).inverse()
     c, s = np.cos(inv.yaw_rad), np.sin(inv.yaw_rad)
     rot = np.array([[c, -s], [s, c]])
 

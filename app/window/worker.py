@@ -156,6 +156,9 @@ class SlamWorker(QObject):
         seekable(session_s)
         self._state = SlamState()  # the map restarts from the frame sought
         self.restarted.emit()
+        if self._source is not None:
+            self._info = self._source.info()  # the start frame (and so walls and truth) moved with the seek
+            self.opened.emit(self._info)
         self.step_once()  # show where the seek landed, even while paused
 
     @Slot()

@@ -34,6 +34,8 @@ def test_record_then_replay_with_seek_and_rerun(qtbot, window: MainWindow, tmp_p
     qtbot.waitUntil(lambda: window.replay_bar.isVisible() and window.model.latest is not None
                     and window.model.latest.sim_time_s > 0.5, timeout=10_000)
     assert not window.teleop_panel.isEnabled() and not window.record_button.isEnabled()
+    walls_x, _ = window.map.walls.getData()
+    assert walls_x is not None and len(walls_x) > 0  # the recorded world name brings the walls back
     assert window.replay_bar.timeline.value() > 0
     with qtbot.waitSignal(window.session.run_complete, timeout=20_000):
         window.replay_bar.speed.setCurrentIndex(window.replay_bar.speed.count() - 1)  # as fast as possible
