@@ -60,7 +60,9 @@ class PeopleParams(Section):
     static_above: int = param(30, lo=1, hi=120, step=1, unit="frames", label="Occupied evidence for static")
     static_dilate_cells: int = param(1, lo=0, hi=5, step=1, unit="cells", label="Static neighbourhood")
     min_pixels: int = param(30, lo=1, hi=5000, step=1, unit="px", label="Min blob (decimated px)")
-    min_width_m: float = param(0.03, lo=0.0, hi=1.0, step=0.01, unit="m", label="Min person width")
+    # No lower bound by default: near the 0.8 m minimum range only a sliver of a person reads, and a sliver
+    # left in the image is exactly what the spike detector takes for a landmark.
+    min_width_m: float = param(0.0, lo=0.0, hi=1.0, step=0.01, unit="m", label="Min person width")
     max_width_m: float = param(1.0, lo=0.1, hi=3.0, step=0.05, unit="m", label="Max person width")
     min_height_m: float = param(1.0, lo=0.3, hi=2.5, step=0.05, unit="m", label="Min person height")
     max_height_m: float = param(2.1, lo=0.5, hi=3.0, step=0.05, unit="m", label="Max person height")
