@@ -26,8 +26,9 @@ from numpy.typing import NDArray
 from core import ekf
 from core.association import associate
 from core.depth import SlicePoints
+from core.landmark_map import LandmarkMeta, grow_points, to_world
 from core.params import SlamParams, SpikeParams
-from core.pipeline import LandmarkMeta, ObservationView, SlamState, _grow_map, _to_world
+from core.pipeline import ObservationView, SlamState
 from core.records import OdomDelta, Pose2D, Scan, frozen_array
 from core.spikes import Spikes, spikes
 
@@ -114,7 +115,7 @@ def observe_known(state: SlamState, stamp_s: float, ids: Sequence[int], ranges: 
             index_of[int(lid)] = len(meta)
             meta.append(LandmarkMeta(int(lid), 1, state.travel_m, state.turn_deg))
     new_state = replace(state, filter=filt, meta=tuple(meta), frame_index=state.frame_index + 1)
-    world = _to_world(pred.x[:3], ranges, bearings)
+    world = to_world(pred.x[:3], ranges, bearings)
     used = set(rows)
     views = tuple(ObservationView(float(world[r, 0]), float(world[r, 1]), 0.0,
                                   int(ids[r]) if r in used else -1) for r in range(len(ids)))
@@ -126,7 +127,7 @@ def observe_ours(state: SlamState, stamp_s: float, ranges: Array, bearings: Arra
     """Our association (core/association.py), then tentative landmarks confirmed after `min_sightings`."""
     ranges, bearings = np.asarray(ranges, dtype=float), np.asarray(bearings, dtype=float)
     pred = state.filter
-    world = _to_world(pred.x[:3], ranges, bearings)
+    world = to_world(pred.x[:3], ranges, bearings)
     since_m = np.array([state.travel_m - m.last_seen_travel_m for m in state.meta])
     since_deg = np.array([state.turn_deg - m.last_seen_turn_deg for m in state.meta])
     matches = associate(pred, world, ranges, bearings, since_m, since_deg, params.association, params.ekf)
@@ -138,7 +139,7 @@ def observe_ours(state: SlamState, stamp_s: float, ranges: Array, bearings: Arra
         j = matches[i].landmark
         meta[j] = LandmarkMeta(meta[j].landmark_id, meta[j].sightings + 1, state.travel_m, state.turn_deg)
     unmatched = [i for i, a in enumerate(matches) if a.landmark < 0]
-    new_state = _grow_map(replace(state, filter=filt, meta=tuple(meta), frame_index=state.frame_index + 1),
+    new_state = grow_points(replace(state, filter=filt, meta=tuple(meta), frame_index=state.frame_index + 1),
                           ranges[unmatched], bearings[unmatched], params)
     views = tuple(ObservationView(float(world[i, 0]), float(world[i, 1]), a.radius_m,
                                   state.meta[a.landmark].landmark_id if a.landmark >= 0 else -1)
@@ -295,7 +296,7 @@ class DeadReckoningMap:
     def add(self, odom_pose: Pose2D, ids: Sequence[int], ranges: Array, bearings: Array) -> DeadReckoningMap:
         table = {i: (sx, sy, n) for i, sx, sy, n in self.sums}
         pose = np.array([odom_pose.x_m, odom_pose.y_m, odom_pose.yaw_rad])
-        world = _to_world(pose, np.asarray(ranges, dtype=float), np.asarray(bearings, dtype=float))
+        world = to_world(pose, np.asarray(ranges, dtype=float), np.asarray(bearings, dtype=float))
         for lid, (wx, wy) in zip(ids, world, strict=True):
             sx, sy, n = table.get(int(lid), (0.0, 0.0, 0))
             table[int(lid)] = (sx + float(wx), sy + float(wy), n + 1)

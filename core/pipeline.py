@@ -198,7 +198,3 @@ class _Clock:
         self.laps["pipeline_ms"] = 1e3 * (now - self._start)
         self._last = now
 
-
-# Old private names, still used by core/landmark_slam.py (being written in parallel); to be removed.
-_grow_map = grow_points
-_to_world = to_world
