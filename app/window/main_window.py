@@ -8,11 +8,10 @@ holds what the operator is pressing, the parameter panel the current params.
 from __future__ import annotations
 
 import logging
-import time
 from collections.abc import Callable
 from pathlib import Path
 
-from PySide6.QtCore import QSettings, Qt, QTimer, Signal
+from PySide6.QtCore import QSettings, Qt, Signal
 from PySide6.QtGui import QCloseEvent
 from PySide6.QtWidgets import QApplication, QDockWidget, QMainWindow, QPlainTextEdit, QVBoxLayout, QWidget
 
@@ -28,6 +27,7 @@ from app.window.model import SessionModel
 from app.window.param_panel import ParamPanel
 from app.window.recording import RecordingStatus
 from app.window.records import FrameUpdate, SourceInfo
+from app.window.redraw import Redrawer
 from app.window.replay_source import ReplaySource
 from app.window.session import Session
 from app.window.session_controls import RecordButton, ReplayBar
@@ -41,9 +41,6 @@ from core.params import SlamParams
 from drivers.sim.drive_script import load_drive
 
 log = logging.getLogger(__name__)
-# About 30 Hz, independent of the source; a hair faster than 30 fps frames so the two clocks
-# do not beat (a 33 ms timer against 33 ms frames skips a frame now and then).
-REDRAW_MS = 30
 SourceChooser = Callable[[ConnectChoice], SourceFactory | None]
 
 
@@ -73,13 +70,9 @@ class MainWindow(QMainWindow):
         self.actions_by_name = build_menus(self)
         self.estop_button = build_toolbar(self)
         self._wire()
-        self.redraws = 0
-        self._redraw_times: list[float] = []
-        self._drawn_version = -1
-        self._redraw_timer = QTimer(self)
-        self._redraw_timer.setInterval(REDRAW_MS)
-        self._redraw_timer.timeout.connect(self.redraw)
-        self._redraw_timer.start()
+        self.redrawer = Redrawer(self.model, {"depth": self._draw_depth, "slice": self._draw_slice,
+                                              "map": self._draw_map}, self)
+        self.redrawer.redrawn.connect(self.redrawn)
         self.resize(1500, 950)
         dialogs.restore_window(self)
 
@@ -250,24 +243,32 @@ class MainWindow(QMainWindow):
 
     # --- drawing -----------------------------------------------------------------
     def redraw(self) -> None:
-        update = self.model.latest
-        if update is None or self.model.version == self._drawn_version:
-            return
-        self._drawn_version = self.model.version
-        result = update.result
-        if not self.docks["depth"].isHidden():
-            self.depth_view.draw(result.blanked, result.slice.row)
-        if not self.docks["slice"].isHidden():
-            self.slice_plot.draw(result.slice, result.spikes, result.lines, result.scan)
-        self.map.draw(self.model)
-        self.status.show_update(update, self.gui_fps())
-        self.redraws += 1
-        now = time.perf_counter()
-        self._redraw_times = [t for t in self._redraw_times if now - t < 1.0] + [now]
-        self.redrawn.emit()
+        """Draw every view from the latest result now (the timer spreads this over three ticks)."""
+        self.redrawer.draw_all()
+
+    @property
+    def redraws(self) -> int:
+        return self.redrawer.redraws
 
     def gui_fps(self) -> float:
-        return float(len(self._redraw_times))
+        return self.redrawer.fps()
+
+    def _draw_depth(self) -> None:
+        update = self.model.latest
+        if update is not None and not self.docks["depth"].isHidden():
+            self.depth_view.draw(update.result.blanked, update.result.slice.row)
+
+    def _draw_slice(self) -> None:
+        update = self.model.latest
+        if update is not None and not self.docks["slice"].isHidden():
+            r = update.result
+            self.slice_plot.draw(r.slice, r.spikes, r.lines, r.scan)
+
+    def _draw_map(self) -> None:
+        update = self.model.latest
+        if update is not None:
+            self.map.draw(self.model)
+            self.status.show_update(update, self.gui_fps())
 
     # --- robot ---------------------------------------------------------------------
     def set_estop(self, engaged: bool) -> None:
@@ -318,7 +319,7 @@ class MainWindow(QMainWindow):
 
     def closeEvent(self, event: QCloseEvent) -> None:  # noqa: N802 - Qt override
         self.teleop.stop()
-        self._redraw_timer.stop()
+        self.redrawer.stop()
         dialogs.save_window(self)
         self.session.close(wait_ms=3000)  # the one bounded wait: the robot must be stopped on exit
         QApplication.instance().removeEventFilter(self._keys)  # type: ignore[union-attr]

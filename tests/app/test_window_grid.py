@@ -117,3 +117,22 @@ def test_line_band_width_follows_the_rho_alpha_covariance() -> None:
 def test_status_counts_lines() -> None:
     assert landmark_count(23, 4) == "landmarks 23 + 4 lines"
     assert landmark_count(0, 1) == "landmarks 0 + 1 line"
+
+
+def test_redrawer_draws_one_view_per_tick_and_only_new_frames(qtbot) -> None:  # type: ignore[no-untyped-def]
+    from app.window.model import SessionModel
+    from app.window.redraw import Redrawer
+
+    model = SessionModel()
+    drawn: list[str] = []
+    redrawer = Redrawer(model, {name: (lambda n=name: drawn.append(n)) for name in ("depth", "slice", "map")})
+    redrawer.stop()  # ticked by hand
+    redrawer._tick()
+    assert drawn == []  # nothing to draw yet
+    model.latest, model.version = object(), 1  # type: ignore[assignment]
+    for _ in range(5):
+        redrawer._tick()
+    assert drawn == ["depth", "slice", "map"] and redrawer.redraws == 1  # each view once per frame
+    model.version = 2
+    redrawer.draw_all()
+    assert drawn[3:] == ["depth", "slice", "map"]
