@@ -9,7 +9,7 @@ image needs only a scale and a translation from cells to metres.
 The grid is 400 x 400 cells and changes a little per frame, so it is pushed
 at most every `REFRESH_S` (and only when a new grid arrived): a full
 setImage per 30 Hz redraw costs more than every other map layer together
-(see app/benchmarks/gui.py and the window README).
+(measured with app/benchmarks/gui.py).
 """
 
 from __future__ import annotations
