@@ -104,6 +104,8 @@ def grow_lines(state: SlamState, features: tuple[LineFeature, ...], matches: tup
             continue
         (rho_w, alpha_w), G_pose, G_z = line_to_world(pose, feature.rho_m, feature.alpha_rad)
         rho_n, alpha_n = normalise(float(rho_w), float(alpha_w))
+        if _near_a_mapped_line(filt, meta, rho_n, alpha_n, lp.max_rho_diff_m, lp.max_alpha_diff_rad):
+            continue  # a mapped wall seen badly this once (a turn, a partial view): not a new wall
         j = _nearest_tentative_line(tentative, rho_n, alpha_n, lp.max_rho_diff_m / 2, lp.max_alpha_diff_rad / 2)
         n = tentative[j].sightings + 1 if j >= 0 else 1
         if n >= p.min_sightings:
@@ -118,6 +120,18 @@ def grow_lines(state: SlamState, features: tuple[LineFeature, ...], matches: tup
         else:
             tentative.append(TentativeLine(rho_n, alpha_n, 1, state.frame_index))
     return replace(state, filter=filt, meta=tuple(meta), tentative_lines=tuple(tentative), next_id=next_id)
+
+
+def _near_a_mapped_line(filt: ekf.EkfState, meta: list[LandmarkMeta], rho: float, alpha: float, max_rho: float,
+                        max_alpha: float) -> bool:
+    """Whether a world line (rho >= 0) is within the gate caps of a line already in the map."""
+    for i, m in enumerate(meta):
+        if m.kind != "line":
+            continue
+        rho_m, alpha_m = normalise(*filt.landmark_xy(i))
+        if abs(rho_m - rho) <= max_rho and abs(wrap_angle(alpha_m - alpha)) <= max_alpha:
+            return True
+    return False
 
 
 def _nearest_tentative_line(tentative: list[TentativeLine], rho: float, alpha: float, max_rho: float,

@@ -122,19 +122,40 @@ def _best_line(x: Matrix, y: Matrix, remaining: NDArray[np.bool_], params: LineP
     distance = np.abs(x[None, :] * np.cos(alpha_s)[:, None] + y[None, :] * np.sin(alpha_s)[:, None] - rho_s[:, None])
     consensus = remaining[None, :] & (distance <= params.inlier_m)
     counts = np.where(usable, consensus.sum(axis=1), 0)
-    best = int(np.argmax(counts))
-    if counts[best] < params.min_points:
-        return None, remaining
-    chosen = consensus[best]
-    cx, cy = x[chosen], y[chosen]
-    rho, alpha, rms = fit_tls(cx, cy)
-    if r_squared(cx, cy, rho, alpha) < params.min_r2:
-        # seed 002: keep the sample line when the consensus fit is poor
-        rho, alpha = normalise(float(rho_s[best]), float(alpha_s[best]))
-    feature = _feature(cx, cy, rho, alpha, rms, params)
-    if feature is None:
-        return None, remaining
-    return feature, chosen
+    for best in np.argsort(-counts)[:3]:  # the best few samples, in case the best one is not one wall
+        if counts[best] < params.min_points:
+            break
+        chosen = _contiguous(x, y, consensus[best], float(alpha_s[best]), params.max_gap_m)
+        if chosen.sum() < params.min_points:
+            continue
+        cx, cy = x[chosen], y[chosen]
+        rho, alpha, rms = fit_tls(cx, cy)
+        if r_squared(cx, cy, rho, alpha) < params.min_r2:
+            # seed 002: keep the sample line when the consensus fit is poor
+            rho, alpha = normalise(float(rho_s[best]), float(alpha_s[best]))
+        feature = _feature(cx, cy, rho, alpha, rms, params)
+        if feature is not None:
+            return feature, chosen
+    return None, remaining
+
+
+def _contiguous(x: Matrix, y: Matrix, consensus: NDArray[np.bool_], alpha: float, max_gap_m: float) -> NDArray[np.bool_]:
+    """The longest run of consensus points along the line without a gap over `max_gap_m`.
+
+    An infinite line's consensus also collects points of other objects that
+    happen to lie on it (chair legs in a row, a far wall crossed at a point);
+    one wall is one unbroken run.
+    """
+    idx = np.flatnonzero(consensus)
+    along = -x[idx] * math.sin(alpha) + y[idx] * math.cos(alpha)
+    order = np.argsort(along)
+    breaks = np.flatnonzero(np.diff(along[order]) > max_gap_m)
+    starts = np.concatenate([[0], breaks + 1])
+    ends = np.concatenate([breaks + 1, [idx.size]])
+    longest = int(np.argmax(ends - starts))
+    keep = np.zeros_like(consensus)
+    keep[idx[order[starts[longest]: ends[longest]]]] = True
+    return keep
 
 
 def _feature(x: Matrix, y: Matrix, rho: float, alpha: float, rms: float, params: LineParams) -> LineFeature | None:

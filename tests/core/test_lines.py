@@ -80,3 +80,17 @@ def test_line_to_world_jacobians_and_inverse() -> None:
     z, _, _ = observe_line(pose, world)
     np.testing.assert_allclose(z, [1.8, -0.3], atol=1e-12)
     assert normalise(-1.0, 0.0) == pytest.approx((1.0, -math.pi))
+
+
+def test_a_line_does_not_bridge_a_gap_between_two_collinear_walls() -> None:
+    """Two stretches of one wall 1 m apart (a doorway): the fitted extent stays on one stretch."""
+    rng = np.random.default_rng(8)
+    s = wall_slice(2.0, 0.0, rng)
+    x, y = s.x_m.copy(), s.y_m.copy()
+    doorway = (y > -0.4) & (y < 0.6)
+    x[doorway] = np.nan
+    found = extract_lines(SlicePoints(0.0, 240, x, y, s.human, s.bad), LineParams(min_points=20), rng).features
+    assert found
+    for f in found:
+        ys = sorted((f.y0_m, f.y1_m))
+        assert not (ys[0] < -0.4 and ys[1] > 0.6), (f.y0_m, f.y1_m)
