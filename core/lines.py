@@ -139,7 +139,8 @@ def _best_line(x: Matrix, y: Matrix, remaining: NDArray[np.bool_], params: LineP
     return None, remaining
 
 
-def _contiguous(x: Matrix, y: Matrix, consensus: NDArray[np.bool_], alpha: float, max_gap_m: float) -> NDArray[np.bool_]:
+def _contiguous(x: Matrix, y: Matrix, consensus: NDArray[np.bool_], alpha: float,
+                max_gap_m: float) -> NDArray[np.bool_]:
     """The longest run of consensus points along the line without a gap over `max_gap_m`.
 
     An infinite line's consensus also collects points of other objects that
