@@ -28,6 +28,8 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--seconds", type=float, default=20.0, help="simulated seconds before --screenshot")
     parser.add_argument("--drive", default="loop", help="drive script used for --screenshot")
     parser.add_argument("--tick-ms", type=int, default=33, help="worker tick interval in ms (33 = 30 Hz)")
+    parser.add_argument("--session", type=Path, default=None, metavar="FILE.mcap",
+                        help="open a recorded session for replay (what double-clicking a .mcap file does)")
 
 
 def run(args: argparse.Namespace) -> int:
@@ -47,14 +49,22 @@ def run(args: argparse.Namespace) -> int:
     app = QApplication.instance() or QApplication(sys.argv[:1])
     app.setOrganizationName(dialogs.ORGANISATION)
     app.setApplicationName(dialogs.APPLICATION)
+    from app.window.icon import app_icon
+
+    QApplication.setWindowIcon(app_icon())  # title bar and taskbar; the bundle's .exe carries the same icon
     if args.screenshot is not None:
         return _screenshot(args, params)
     from app.window.main_window import MainWindow
 
     window = MainWindow(QSettings(), params, args.tick_ms)
-    last = window.last_choice()
-    window.connect_source(ConnectChoice("sim", args.world or last.world,
-                                        last.seed if args.seed is None else args.seed))
+    if args.session is not None:
+        if not args.session.is_file():
+            raise ValueError(f"{args.session}: no such session file")
+        window.open_session(args.session)
+    else:
+        last = window.last_choice()
+        window.connect_source(ConnectChoice("sim", args.world or last.world,
+                                            last.seed if args.seed is None else args.seed))
     window.show()
     return int(app.exec())
 

@@ -60,3 +60,10 @@ def test_screenshot_command_writes_a_png(tmp_path: Path) -> None:
     args = parser.parse_args(["--screenshot", str(out), "--seconds", "1"])
     assert window_command.run(args) == 0
     assert out.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+
+
+def test_the_application_icon_loads_at_every_size() -> None:
+    from app.window.icon import app_icon
+
+    sizes = {(s.width(), s.height()) for s in app_icon().availableSizes()}
+    assert {(16, 16), (32, 32), (256, 256)} <= sizes
