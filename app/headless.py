@@ -13,6 +13,7 @@ import numpy as np
 
 from core import metrics
 from core.params import SlamParams
+from core.people import MaskScore, human_mask_scores
 from core.pipeline import SlamState, StepInputs, StepResult, landmarks_of, step
 from core.records import DepthFrame, Intrinsics, Landmark, OdomDelta, Pose2D
 from drivers import export
@@ -43,6 +44,8 @@ class RunRecord:
     expected_visible: int = 0
     redetected: int = 0
     timings: dict[str, list[float]] = field(default_factory=dict)
+    human: MaskScore = field(default_factory=MaskScore)  # segmentation scored against the sim's player index
+    people_method: str = "sdk"
 
     def add(self, result: StepResult, truth: Pose2D | None, visible: int) -> None:
         self.stamps_s.append(result.stamp_s)
@@ -89,6 +92,10 @@ def run_stream(inputs: Iterable[FrameInput], params: SlamParams, total: int | No
         state, result = step(state, StepInputs(item.frame, item.odom, item.intrinsics), params)
         visible = visible_landmarks(result, camera.hfov_deg, camera.min_range_m, camera.max_range_m)
         record.add(result, item.truth, visible)
+        record.people_method = result.people_method
+        if result.people_method == "segment" and item.frame.player_index is not None:
+            record.human = record.human.plus(*human_mask_scores(np.asarray(result.blanked.human),
+                                                                np.asarray(item.frame.player_index) > 0))
         if progress is not None:
             progress(index + 1, total or index + 1)
     return record, state
@@ -124,6 +131,8 @@ def summarise(record: RunRecord, state: SlamState, wall_s: float, extra: dict[st
         "landmarks": len(landmarks),
         "redetection_rate": record.redetected / record.expected_visible if record.expected_visible else math.nan,
         "median_ms": {name: float(np.median(v)) for name, v in sorted(record.timings.items())},
+        "human_mask": {"method": record.people_method, "precision": record.human.precision,
+                       "recall": record.human.recall},
     }
     out.update(_truth_metrics(record, est, odo, landmarks, spike_truth_xy))
     out.update(extra)

@@ -155,8 +155,48 @@ class GridParams(Section):
     every_frames: int = param(3, lo=1, hi=30, step=1, unit="frames", label="Grid update every")
 
 
+PEOPLE_METHODS = ("auto", "sdk", "segment", "off")
+
+
+@dataclass(frozen=True, slots=True)
+class PeopleParams(Section):
+    """How people are found; `method` auto = the camera's player index if it has one, else segmentation."""
+
+    SECTION: ClassVar[str] = "people"
+    method: str = choice("auto", options=PEOPLE_METHODS, label="People from")
+    decimation: int = param(4, lo=1, hi=8, step=1, unit="px", label="Decimation")
+    cell_m: float = param(0.05, lo=0.02, hi=0.2, step=0.01, unit="m", label="Background cell")
+    grid_size_m: float = param(24.0, lo=6.0, hi=100.0, step=1.0, unit="m", label="Background extent")
+    max_range_m: float = param(4.5, lo=1.0, hi=10.0, step=0.1, unit="m", label="Max range")
+    floor_margin_m: float = param(0.05, lo=0.0, hi=0.3, step=0.01, unit="m", label="Floor margin")
+    free_margin_m: float = param(0.15, lo=0.0, hi=1.0, step=0.01, unit="m", label="Free-ray margin")
+    evidence_clamp: int = param(60, lo=2, hi=120, step=1, unit="frames", label="Evidence memory")
+    dynamic_below: int = param(-3, lo=-120, hi=-1, step=1, unit="frames", label="Free evidence for motion")
+    static_above: int = param(30, lo=1, hi=120, step=1, unit="frames", label="Occupied evidence for static")
+    static_dilate_cells: int = param(1, lo=0, hi=5, step=1, unit="cells", label="Static neighbourhood")
+    min_pixels: int = param(30, lo=1, hi=5000, step=1, unit="px", label="Min blob (decimated px)")
+    # No lower bound by default: near the 0.8 m minimum range only a sliver of a person reads, and a sliver
+    # left in the image is exactly what the spike detector takes for a landmark.
+    min_width_m: float = param(0.0, lo=0.0, hi=1.0, step=0.01, unit="m", label="Min person width")
+    max_width_m: float = param(1.0, lo=0.1, hi=3.0, step=0.05, unit="m", label="Max person width")
+    min_height_m: float = param(1.0, lo=0.3, hi=2.5, step=0.05, unit="m", label="Min person height")
+    max_height_m: float = param(2.1, lo=0.5, hi=3.0, step=0.05, unit="m", label="Max person height")
+    max_bottom_m: float = param(0.4, lo=0.0, hi=1.5, step=0.05, unit="m", label="Max gap under feet")
+    min_dynamic_fraction: float = param(0.1, lo=0.0, hi=1.0, step=0.01, unit="", label="Min moving fraction")
+    track_gate_m: float = param(0.4, lo=0.05, hi=2.0, step=0.05, unit="m", label="Track gate")
+    track_ttl_s: float = param(1.0, lo=0.0, hi=10.0, step=0.1, unit="s", label="Track lifetime")
+    depth_tolerance_m: float = param(0.15, lo=0.01, hi=1.0, step=0.01, unit="m", label="Painting depth tolerance")
+
+    def __post_init__(self) -> None:
+        Section.__post_init__(self)
+        if self.max_width_m <= self.min_width_m:
+            raise ValueError("people.max_width_m: must be above people.min_width_m")
+        if self.max_height_m <= self.min_height_m:
+            raise ValueError("people.max_height_m: must be above people.min_height_m")
+
+
 SECTIONS: tuple[type[Section], ...] = (DepthParams, SpikeParams, AssociationParams, EkfParams, LineParams,
-                                       FrontendParams, GridParams)
+                                       FrontendParams, GridParams, PeopleParams)
 
 
 @dataclass(frozen=True, slots=True)
@@ -168,6 +208,7 @@ class SlamParams:
     lines: LineParams = field(default_factory=LineParams)
     frontend: FrontendParams = field(default_factory=FrontendParams)
     grid: GridParams = field(default_factory=GridParams)
+    people: PeopleParams = field(default_factory=PeopleParams)
 
     def to_dict(self) -> dict[str, dict[str, Any]]:
         return {f.name: dataclasses.asdict(getattr(self, f.name)) for f in dataclasses.fields(self)}

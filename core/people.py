@@ -29,56 +29,16 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field, replace
-from typing import ClassVar
 
-import cv2
 import numpy as np
 from numpy.typing import NDArray
+from scipy import ndimage
 
-from core.params import Section, choice, param
+from core.params import PEOPLE_METHODS as METHODS
+from core.params import PeopleParams
 from core.records import Intrinsics, Pose2D, frozen_array
 
 BoolImage = NDArray[np.bool_]
-
-METHODS = ("auto", "sdk", "segment", "off")
-
-
-@dataclass(frozen=True, slots=True)
-class PeopleParams(Section):
-    """How people are found; `method` auto = the camera's player index if it has one, else segmentation."""
-
-    SECTION: ClassVar[str] = "people"
-    method: str = choice("auto", options=METHODS, label="People from")
-    decimation: int = param(4, lo=1, hi=8, step=1, unit="px", label="Decimation")
-    cell_m: float = param(0.05, lo=0.02, hi=0.2, step=0.01, unit="m", label="Background cell")
-    grid_size_m: float = param(24.0, lo=6.0, hi=100.0, step=1.0, unit="m", label="Background extent")
-    max_range_m: float = param(4.5, lo=1.0, hi=10.0, step=0.1, unit="m", label="Max range")
-    floor_margin_m: float = param(0.05, lo=0.0, hi=0.3, step=0.01, unit="m", label="Floor margin")
-    free_margin_m: float = param(0.15, lo=0.0, hi=1.0, step=0.01, unit="m", label="Free-ray margin")
-    evidence_clamp: int = param(60, lo=2, hi=120, step=1, unit="frames", label="Evidence memory")
-    dynamic_below: int = param(-3, lo=-120, hi=-1, step=1, unit="frames", label="Free evidence for motion")
-    static_above: int = param(30, lo=1, hi=120, step=1, unit="frames", label="Occupied evidence for static")
-    static_dilate_cells: int = param(1, lo=0, hi=5, step=1, unit="cells", label="Static neighbourhood")
-    min_pixels: int = param(30, lo=1, hi=5000, step=1, unit="px", label="Min blob (decimated px)")
-    # No lower bound by default: near the 0.8 m minimum range only a sliver of a person reads, and a sliver
-    # left in the image is exactly what the spike detector takes for a landmark.
-    min_width_m: float = param(0.0, lo=0.0, hi=1.0, step=0.01, unit="m", label="Min person width")
-    max_width_m: float = param(1.0, lo=0.1, hi=3.0, step=0.05, unit="m", label="Max person width")
-    min_height_m: float = param(1.0, lo=0.3, hi=2.5, step=0.05, unit="m", label="Min person height")
-    max_height_m: float = param(2.1, lo=0.5, hi=3.0, step=0.05, unit="m", label="Max person height")
-    max_bottom_m: float = param(0.4, lo=0.0, hi=1.5, step=0.05, unit="m", label="Max gap under feet")
-    min_dynamic_fraction: float = param(0.1, lo=0.0, hi=1.0, step=0.01, unit="", label="Min moving fraction")
-    track_gate_m: float = param(0.4, lo=0.05, hi=2.0, step=0.05, unit="m", label="Track gate")
-    track_ttl_s: float = param(1.0, lo=0.0, hi=10.0, step=0.1, unit="s", label="Track lifetime")
-    depth_tolerance_m: float = param(0.15, lo=0.01, hi=1.0, step=0.01, unit="m", label="Painting depth tolerance")
-
-    def __post_init__(self) -> None:
-        Section.__post_init__(self)
-        if self.max_width_m <= self.min_width_m:
-            raise ValueError("people.max_width_m: must be above people.min_width_m")
-        if self.max_height_m <= self.min_height_m:
-            raise ValueError("people.max_height_m: must be above people.min_height_m")
-
 
 @dataclass(frozen=True, slots=True)
 class Track:
@@ -301,7 +261,7 @@ def _classify(lifted: _Lifted, model: PeopleModel, params: PeopleParams) -> tupl
     window = model.evidence[y0:y1, x0:x1]
     static: NDArray[np.uint8] = (window >= params.static_above).astype(np.uint8)
     if pad > 0:
-        static = np.asarray(cv2.dilate(static, np.ones((2 * pad + 1, 2 * pad + 1), dtype=np.uint8)))
+        static = ndimage.maximum_filter(static, size=2 * pad + 1, mode="nearest")  # a square dilation
     ly, lx = iy - y0, ix - x0
     is_static = static[ly, lx].astype(bool)
     is_dynamic = (window[ly, lx] <= params.dynamic_below) & ~is_static
@@ -337,8 +297,9 @@ def _components(lifted: _Lifted, dynamic: BoolImage, candidate: BoolImage, model
     y0, x0 = int(iy.min()) - 1, int(ix.min()) - 1
     grid = np.zeros((int(iy.max()) - y0 + 2, int(ix.max()) - x0 + 2), dtype=np.uint8)
     grid[iy - y0, ix - x0] = 1
-    joined = cv2.dilate(grid, np.ones((3, 3), dtype=np.uint8))  # the visible crescent of a person has gaps
-    count, cell_labels = cv2.connectedComponents(joined, connectivity=8)
+    joined = ndimage.maximum_filter(grid, size=3, mode="nearest")  # the visible crescent of a person has gaps
+    cell_labels, found = ndimage.label(joined, structure=np.ones((3, 3), dtype=bool))  # 8-connected
+    count = found + 1  # the labels and the background 0
     if count <= 1:
         return []
     labels = np.zeros(cell.shape, dtype=np.int32)
@@ -401,10 +362,10 @@ def _paint(mask: BoolImage, depth_mm: NDArray[np.uint16], k: Intrinsics, camera_
     c0, r0 = max(0, left - 1), max(0, top - 1)
     c1, r1 = left + width + 1, top + height + 1
     sub = (comp.labels[r0:r1, c0:c1] == comp.label).astype(np.uint8)
-    sub = cv2.dilate(sub, np.ones((3, 3), dtype=np.uint8))
+    sub = ndimage.maximum_filter(sub, size=3, mode="nearest")
     fr0, fc0 = r0 * s, c0 * s
     fr1, fc1 = min(k.height_px, r1 * s), min(k.width_px, c1 * s)
-    grown = np.asarray(cv2.resize(sub, (sub.shape[1] * s, sub.shape[0] * s), interpolation=cv2.INTER_NEAREST))
+    grown = np.repeat(np.repeat(sub, s, axis=0), s, axis=1)  # nearest-neighbour upscale by the factor s
     near: BoolImage = grown[: fr1 - fr0, : fc1 - fc0].astype(bool)
     tol = params.depth_tolerance_m
     lo_mm, hi_mm = 1000.0 * (comp.z_lo_m - tol), 1000.0 * (comp.z_hi_m + tol)

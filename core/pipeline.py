@@ -35,6 +35,7 @@ from core.landmark_map import (
 from core.line_association import associate_lines, line_measurement
 from core.lines import Lines, extract_lines
 from core.params import SlamParams
+from core.people import PeopleModel, PersonBlob, resolve_method, segment_people
 from core.records import DepthFrame, Intrinsics, Landmark, LineLandmark, OdomDelta, Pose2D, Scan, frozen_array
 from core.spikes import Spikes, spikes
 
@@ -55,6 +56,7 @@ class SlamState:
     odom_pose: Pose2D = Pose2D(0.0, 0.0, 0.0)  # dead reckoning alone, for comparison
     next_id: int = 0
     grid: grid.GridMap | None = None
+    people: PeopleModel = field(default_factory=PeopleModel)  # the background for depth-only people finding
     rng_seed: int = 0  # RANSAC sampling is seeded per frame from this, so runs repeat exactly
 
     @property
@@ -101,6 +103,8 @@ class StepResult:
     line_landmarks: tuple[LineLandmark, ...] = ()
     scan: Scan | None = None
     grid: grid.GridMap | None = None
+    people_method: str = "sdk"  # how this frame's people were found: "sdk", "segment" or "off"
+    people: tuple[PersonBlob, ...] = ()
 
 
 def step(state: SlamState, inputs: StepInputs, params: SlamParams) -> tuple[SlamState, StepResult]:
@@ -113,8 +117,10 @@ def step(state: SlamState, inputs: StepInputs, params: SlamParams) -> tuple[Slam
     turn = state.turn_deg + abs(math.degrees(odom.dyaw_rad))
     odom_pose = state.odom_pose.compose(odom.as_pose())
     clock.lap("ekf_ms")
-    # 2. observe
-    blanked = blank(inputs.frame)
+    # 2. observe: people from the camera's player index, or found on depth alone
+    frame, people_model, people_method, people_found = _find_people(state, inputs, predicted.x[:3], params)
+    clock.lap("people_segment_ms")
+    blanked = blank(frame)
     clock.lap("blank_ms")
     sliced = slice_row(blanked, inputs.intrinsics, params.depth)
     clock.lap("slice_ms")
@@ -154,7 +160,7 @@ def step(state: SlamState, inputs: StepInputs, params: SlamParams) -> tuple[Slam
     grown = grow_lines(grown, lines.features, line_matches, params)
     clock.lap("ekf_ms")
     scan, grid_map = _map_scan(grown, blanked, inputs.intrinsics, params, clock)
-    grown = replace(grown, grid=grid_map)
+    grown = replace(grown, grid=grid_map, people=people_model)
     views = tuple(
         ObservationView(float(world_xy[i, 0]), float(world_xy[i, 1]), a.radius_m,
                         state.meta[a.landmark].landmark_id if a.landmark >= 0 else -1)
@@ -166,8 +172,27 @@ def step(state: SlamState, inputs: StepInputs, params: SlamParams) -> tuple[Slam
         pose_cov=frozen_array(grown.filter.P[:3, :3].copy()), odom_pose=odom_pose,
         landmarks=landmarks_of(grown), nis=diagnostics.nis, nis_dof=diagnostics.dof,
         timings_ms=clock.laps, lines=lines, line_landmarks=line_landmarks_of(grown), scan=scan, grid=grid_map,
+        people_method=people_method, people=people_found,
     )
     return grown, result
+
+
+def _find_people(state: SlamState, inputs: StepInputs, pose: NDArray[np.float64],
+                 params: SlamParams) -> tuple[DepthFrame, PeopleModel, str, tuple[PersonBlob, ...]]:
+    """The frame with its human mask: the camera's player index, or segmentation when it has none."""
+    frame = inputs.frame
+    method = resolve_method(params.people.method, frame.player_index is not None)
+    if method == "sdk":
+        return frame, state.people, method, ()
+    if method == "off":
+        return DepthFrame(frame.stamp_s, frame.depth_mm, None), state.people, method, ()
+    # The predicted pose takes the robot's own motion out of the background; the Kinect sits on the
+    # robot's centre (KinectModel.forward_offset_m = 0): compose a mount offset here if one is added.
+    camera = Pose2D(float(pose[0]), float(pose[1]), float(pose[2]))
+    model, seg = segment_people(state.people, frame.depth_mm, inputs.intrinsics, camera,
+                                params.depth.camera_height_m, frame.stamp_s, params.people)
+    marked = DepthFrame(frame.stamp_s, frame.depth_mm, frozen_array(np.asarray(seg.mask, dtype=np.uint8)))
+    return marked, model, method, seg.people
 
 
 def _map_scan(state: SlamState, blanked: Blanked, intrinsics: Intrinsics, params: SlamParams,

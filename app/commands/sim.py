@@ -33,6 +33,9 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--direct", action="store_true",
                         help="read the simulated encoders in-process instead of over the serial OI link (tests)")
     parser.add_argument("--quiet", action="store_true", help="no progress bar")
+    parser.add_argument("--people", choices=("auto", "sdk", "segment", "off"), default=None,
+                        help="how people are found: the simulator's player index (sdk), depth-only segmentation "
+                             "(segment, scored against the index in metrics.json), or not at all")
     parser.add_argument("--record", type=Path, default=None, metavar="FILE.mcap",
                         help="also record the session (an existing file is an error)")
 
@@ -46,6 +49,8 @@ def build_params(args: argparse.Namespace) -> SlamParams:
 
 def run(args: argparse.Namespace) -> int:
     params = with_backend(build_params(args), args.backend)
+    if args.people is not None:
+        params = params.with_value("people.method", args.people)
     world = load_world(args.world)
     script = load_drive(args.drive, world.name)
     seconds = script.duration_s + 1.0 if args.seconds is None else args.seconds

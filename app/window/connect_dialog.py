@@ -1,4 +1,4 @@
-"""Choosing a source: the simulated lab now, real hardware once its drivers land."""
+"""Choosing a source: the simulated lab, or a Create on a serial port with a Kinect backend."""
 
 from __future__ import annotations
 
@@ -16,10 +16,11 @@ from PySide6.QtWidgets import (
     QWidget,
 )
 
+from drivers.create.ports import available_ports
+from drivers.kinect.factory import BACKEND_LABELS, HARDWARE_BACKENDS
 from drivers.sim.world import available_worlds
 
-HARDWARE_UNAVAILABLE = ("Real hardware (iRobot Create over serial + Kinect) is not available in this build "
-                        "yet. Use the simulated lab, or see the README for the hardware status.")
+HARDWARE_UNAVAILABLE = "That source is not available. Use the simulated lab, or see the README for the hardware."
 
 
 @dataclass(frozen=True, slots=True)
@@ -27,6 +28,9 @@ class ConnectChoice:
     kind: str  # "sim" or "hardware"
     world: str = "lab"
     seed: int = 1
+    port: str = ""  # a serial port name or pyserial URL, for hardware
+    model: str = "create2"
+    kinect: str = "freenect"
 
 
 class ConnectDialog(QDialog):
@@ -45,6 +49,22 @@ class ConnectDialog(QDialog):
         form = QFormLayout()
         form.addRow("World", self.world)
         form.addRow("Noise seed", self.seed)
+        self.port = QComboBox()
+        self.port.setEditable(True)  # COM3, /dev/ttyUSB0 or any pyserial URL such as socket://host:port
+        for info in available_ports():
+            self.port.addItem(f"{info.device}  {info.description}", info.device)
+        self.port.setEditText(last.port or self.port.currentData() or "")
+        self.model = QComboBox()
+        self.model.addItems(["create2", "create1"])
+        self.model.setCurrentText(last.model)
+        self.kinect = QComboBox()
+        for kind in HARDWARE_BACKENDS:
+            self.kinect.addItem(BACKEND_LABELS[kind], kind)
+        self.kinect.setCurrentIndex(max(0, self.kinect.findData(last.kinect)))
+        hardware_form = QFormLayout()
+        hardware_form.addRow("Serial port", self.port)
+        hardware_form.addRow("Create model", self.model)
+        hardware_form.addRow("Kinect", self.kinect)
         ok_cancel = QDialogButtonBox.StandardButton.Ok | QDialogButtonBox.StandardButton.Cancel
         buttons = QDialogButtonBox(ok_cancel)
         buttons.accepted.connect(self.accept)
@@ -53,11 +73,15 @@ class ConnectDialog(QDialog):
         layout.addWidget(self.sim)
         layout.addLayout(form)
         layout.addWidget(self.hardware)
-        note = QLabel("Hardware support arrives with the Create and Kinect drivers.")
+        layout.addLayout(hardware_form)
+        note = QLabel("The Kinect backends are untested on hardware; a missing library says what to install.")
         note.setWordWrap(True)
         layout.addWidget(note)
         layout.addWidget(buttons)
 
     def choice(self) -> ConnectChoice:
         kind = "hardware" if self.hardware.isChecked() else "sim"
-        return ConnectChoice(kind, self.world.currentText() or "lab", self.seed.value())
+        port = self.port.currentData() if self.port.currentText().startswith(str(self.port.currentData())) else None
+        return ConnectChoice(kind, self.world.currentText() or "lab", self.seed.value(),
+                             str(port or self.port.currentText().strip()), self.model.currentText(),
+                             str(self.kinect.currentData()))

@@ -32,7 +32,7 @@ from app.window.replay_source import ReplaySource
 from app.window.session import Session
 from app.window.session_controls import RecordButton, ReplayBar
 from app.window.slice_plot import SlicePlot
-from app.window.source import SimSource
+from app.window.source import FrameSource, SimSource
 from app.window.status import StatusBar
 from app.window.teleop import TeleopController
 from app.window.teleop_panel import TeleopPanel
@@ -48,6 +48,14 @@ def default_sources(choice: ConnectChoice) -> SourceFactory | None:
     """The factory for a choice, or None when that kind of source is not available."""
     if choice.kind == "sim":
         return lambda: SimSource(choice.world, choice.seed)
+    if choice.kind == "hardware" and choice.port:
+        def open_hardware() -> FrameSource:
+            from app.window.hardware_source import HardwareSource
+            from drivers.kinect.factory import hardware_source
+
+            return HardwareSource(choice.port, hardware_source(choice.kinect), choice.model)
+
+        return open_hardware
     return None
 
 
