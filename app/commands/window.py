@@ -28,6 +28,10 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--seconds", type=float, default=20.0, help="simulated seconds before --screenshot")
     parser.add_argument("--drive", default="loop", help="drive script used for --screenshot")
     parser.add_argument("--tick-ms", type=int, default=33, help="worker tick interval in ms (33 = 30 Hz)")
+    parser.add_argument("--kinect", choices=("sim", "freenect", "openni2"), default="sim",
+                        help="camera backend: the simulator (default) or a real Kinect v1 with --port")
+    parser.add_argument("--port", default=None, help="the Create's serial port or pyserial URL (COM3, /dev/ttyUSB0)")
+    parser.add_argument("--model", choices=("create1", "create2"), default="create2", help="the Create's model")
     parser.add_argument("--session", type=Path, default=None, metavar="FILE.mcap",
                         help="open a recorded session for replay (what double-clicking a .mcap file does)")
 
@@ -61,6 +65,10 @@ def run(args: argparse.Namespace) -> int:
         if not args.session.is_file():
             raise ValueError(f"{args.session}: no such session file")
         window.open_session(args.session)
+    elif args.kinect != "sim":
+        if not args.port:
+            raise ValueError(f"--kinect {args.kinect} needs --port (the Create's serial port)")
+        window.connect_source(ConnectChoice("hardware", port=args.port, model=args.model, kinect=args.kinect))
     else:
         last = window.last_choice()
         window.connect_source(ConnectChoice("sim", args.world or last.world,
