@@ -79,7 +79,13 @@ def motion_jacobians(pose: Matrix, odom: OdomDelta) -> tuple[Matrix, Matrix]:
 
 
 def odometry_noise(odom: OdomDelta, params: EkfParams) -> Matrix:
-    """Covariance of (dx, dy, dyaw): proportional to distance driven and angle turned."""
+    """Covariance of (dx, dy, dyaw): proportional to distance driven and angle turned.
+
+    The Create's odometry errors are biases (wheel scale, tyre scrub) more than
+    noise; a white-noise model is consistent only if its sigmas cover the bias
+    accumulated between corrections, hence the generous defaults (checked by
+    the NEES of 20 simulated loops).
+    """
     distance = math.hypot(odom.dx_m, odom.dy_m)
     # A spin in place still moves the centre a little (wheel slip), hence the per-radian term.
     sigma_xy = params.sigma_dist_per_m * distance + params.sigma_xy_per_rad * abs(odom.dyaw_rad) + 1e-5

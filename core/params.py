@@ -103,7 +103,7 @@ class EkfParams(Section):
     sigma_dist_per_m: float = param(0.08, lo=0.0, hi=2.0, step=0.005, unit="m/m", label="Odometry distance noise")
     sigma_yaw_per_rad: float = param(0.5, lo=0.0, hi=2.0, step=0.01, unit="rad/rad", label="Odometry turn noise")
     sigma_xy_per_rad: float = param(0.01, lo=0.0, hi=1.0, step=0.001, unit="m/rad", label="Position noise per turn")
-    sigma_yaw_per_m: float = param(0.05, lo=0.0, hi=2.0, step=0.005, unit="rad/m", label="Odometry drift per metre")
+    sigma_yaw_per_m: float = param(0.15, lo=0.0, hi=2.0, step=0.005, unit="rad/m", label="Odometry drift per metre")
     sigma_range_m: float = param(0.02, lo=0.0005, hi=1.0, step=0.001, unit="m", label="Range noise")
     sigma_range_per_m2: float = param(0.005, lo=0.0, hi=0.5, step=0.0005, unit="m/m^2", label="Range noise per m^2")
     sigma_bearing_rad: float = param(0.01, lo=0.0005, hi=0.5, step=0.0005, unit="rad", label="Bearing noise")
