@@ -23,6 +23,7 @@ from typing import Any
 
 import numpy as np
 
+from app.commands.common import add_param_arguments, build_params
 from app.headless import BACKENDS
 from core.landmark_slam import (
     ASSOCIATIONS,
@@ -34,7 +35,7 @@ from core.landmark_slam import (
     score_by_id,
     step_scan,
 )
-from core.params import SlamParams, load_params
+from core.params import SlamParams
 from core.pipeline import SlamState, landmarks_of
 from core.records import OdomDelta, Pose2D, Scan
 from drivers import export
@@ -68,9 +69,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--range-m", default=None, metavar="A:B", help="laser logs: readings outside A..B invalid")
     parser.add_argument("--lenient", action="store_true", help="skip and count malformed lines instead of failing")
     parser.add_argument("--max-steps", type=int, default=None, help="stop after this many scans / sighting groups")
-    parser.add_argument("--params", type=Path, default=None, help="parameter TOML file")
-    parser.add_argument("--param", action="append", default=[], metavar="SECTION.NAME=VALUE",
-                        help="override one parameter (repeatable)")
+    add_param_arguments(parser)
     parser.add_argument("--out", type=Path, default=Path("runs/log"), help="output directory")
     parser.add_argument("--quiet", action="store_true", help="no progress bar")
 
@@ -98,14 +97,8 @@ class LogRun:
         self.rejected += step.rejected
 
 
-def build_params(args: argparse.Namespace, landmark_log: bool) -> SlamParams:
-    params = load_params(args.params) if args.params else SlamParams()
-    if landmark_log and args.params is None:
-        for assignment in LANDMARK_DEFAULTS:
-            params = params.with_override(assignment)
-    for assignment in args.param:
-        params = params.with_override(assignment)
-    return params
+def log_params(args: argparse.Namespace, landmark_log: bool) -> SlamParams:
+    return build_params(args, base_overrides=tuple(LANDMARK_DEFAULTS) if landmark_log else ())
 
 
 def run(args: argparse.Namespace) -> int:
@@ -129,7 +122,7 @@ def run(args: argparse.Namespace) -> int:
         raise ValueError("--fov-deg / --range-m crop laser scans; this log has landmark sightings only")
     has_ids = bool(sightings) and all(s.landmark_id >= 0 for s in sightings)
     association = args.association or ("ids" if has_ids else "ours")
-    params = build_params(args, landmark_log)
+    params = log_params(args, landmark_log)
     total = scans or _groups(sightings)
     if args.max_steps is not None:
         total = min(total, args.max_steps)

@@ -16,8 +16,9 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
+from app.commands.common import add_param_arguments, build_params
 from app.headless import FrameInput, run_stream, summarise, with_backend, write_outputs
-from core.params import SlamParams, load_params
+from core.params import SlamParams
 from drivers.prefetch import prefetched
 from drivers.session import SessionDamagedError, SessionReader, open_session, topics
 
@@ -27,20 +28,15 @@ SUMMARY_KEYS = ("frames", "ate_rmse_m", "heading_err_pct", "landmarks", "nees_me
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("session", type=Path, help="session file (.mcap) recorded by SlamDesk")
     parser.add_argument("--out", type=Path, default=Path("runs/replay"), help="output directory")
-    parser.add_argument("--params", type=Path, default=None,
-                        help="parameter TOML file instead of the parameters recorded in the session")
-    parser.add_argument("--param", action="append", default=[], metavar="SECTION.NAME=VALUE",
-                        help="override one parameter (repeatable), on top of the recorded ones or --params")
+    add_param_arguments(parser, "the parameters recorded in the session")
     parser.add_argument("--backend", default=None, help="SLAM backend (default: the one recorded in the session)")
     parser.add_argument("--start", type=float, default=0.0, metavar="SECONDS",
                         help="start this many seconds into the session")
     parser.add_argument("--quiet", action="store_true", help="no progress bar")
 
 
-def build_params(args: argparse.Namespace, session: SessionReader) -> SlamParams:
-    params = load_params(args.params) if args.params else session.params
-    for assignment in args.param:
-        params = params.with_override(assignment)
+def replay_params(args: argparse.Namespace, session: SessionReader) -> SlamParams:
+    params = build_params(args, session.params)
     if args.backend is not None:
         params = with_backend(params, args.backend)
     return params
@@ -48,7 +44,7 @@ def build_params(args: argparse.Namespace, session: SessionReader) -> SlamParams
 
 def run(args: argparse.Namespace) -> int:
     with open_session(args.session) as session:
-        params = build_params(args, session)
+        params = replay_params(args, session)
         seen = _Seen()
         total = _frame_total(session) if args.start <= 0 else None
         show = not args.quiet and sys.stderr.isatty()

@@ -10,8 +10,9 @@ import time
 from pathlib import Path
 from typing import TYPE_CHECKING
 
+from app.commands.common import add_param_arguments, build_params
 from app.headless import BACKENDS, run_sim, summarise, with_backend, write_outputs
-from core.params import SlamParams, load_params
+from core.params import SlamParams
 from drivers.sim.drive_script import load_drive
 from drivers.sim.lab import LinkFactory, SimLab, SimTick
 from drivers.sim.world import World, load_world
@@ -26,9 +27,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--seconds", type=float, default=None, help="simulated seconds (default: the script's length)")
     parser.add_argument("--seed", type=int, default=1, help="random seed for sensor and odometry noise")
     parser.add_argument("--backend", default="ekf", help=f"SLAM backend ({', '.join(BACKENDS)}; default ekf)")
-    parser.add_argument("--params", type=Path, default=None, help="parameter TOML file")
-    parser.add_argument("--param", action="append", default=[], metavar="SECTION.NAME=VALUE",
-                        help="override one parameter (repeatable)")
+    add_param_arguments(parser)
     parser.add_argument("--out", type=Path, default=Path("runs/sim"), help="output directory")
     parser.add_argument("--direct", action="store_true",
                         help="read the simulated encoders in-process instead of over the serial OI link (tests)")
@@ -38,13 +37,6 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                              "(segment, scored against the index in metrics.json), or not at all")
     parser.add_argument("--record", type=Path, default=None, metavar="FILE.mcap",
                         help="also record the session (an existing file is an error)")
-
-
-def build_params(args: argparse.Namespace) -> SlamParams:
-    params = load_params(args.params) if args.params else SlamParams()
-    for assignment in args.param:
-        params = params.with_override(assignment)
-    return params
 
 
 def run(args: argparse.Namespace) -> int:

@@ -22,7 +22,7 @@ import numpy as np
 
 from core.records import DepthFrame, Intrinsics, frozen_array
 from drivers.kinect.errors import KinectError, KinectStalled, KinectUnavailable
-from drivers.kinect.grabber import FrameGrabber, call_with_timeout
+from drivers.kinect.grabber import FrameGrabber, GrabbedFrames, call_with_timeout
 from drivers.kinect.source import DEFAULT_STALL_S, KINECT_V1_INTRINSICS, KinectSource
 
 log = logging.getLogger(__name__)
@@ -35,7 +35,7 @@ NO_DEVICE_HINT = ("libfreenect found no Kinect: check the USB cable and the Kine
                   "on Windows install the libusb driver with Zadig")
 
 
-class FreenectSource(KinectSource):
+class FreenectSource(GrabbedFrames, KinectSource):
     name = "freenect"
 
     def __init__(self, index: int = 0, intrinsics: Intrinsics = KINECT_V1_INTRINSICS,
@@ -77,13 +77,6 @@ class FreenectSource(KinectSource):
             raise KinectUnavailable(str(error)) from error
         log.info("freenect: first frame %dx%d", first.depth_mm.shape[1], first.depth_mm.shape[0])
         self._pending = first
-
-    def _read(self, timeout_s: float | None) -> DepthFrame:
-        pending, self._pending = self._pending, None
-        if pending is not None:
-            return pending
-        assert self._grabber is not None
-        return self._grabber.next_frame(timeout_s)
 
     def _close(self) -> None:
         self._shutdown()

@@ -142,3 +142,21 @@ def call_with_timeout(fn: Callable[[], object] | None, timeout_s: float, name: s
         log.warning("%s: the driver did not stop within %.1f s; leaving it", name, timeout_s)
         return False
     return True
+
+
+class GrabbedFrames:
+    """The read path of a backend whose frames come from a FrameGrabber thread.
+
+    open() grabs the first frame itself, to prove the camera works; read()
+    hands that one out first, then the grabber's.
+    """
+
+    _pending: DepthFrame | None
+    _grabber: FrameGrabber | None
+
+    def _read(self, timeout_s: float | None) -> DepthFrame:
+        pending, self._pending = self._pending, None
+        if pending is not None:
+            return pending
+        assert self._grabber is not None
+        return self._grabber.next_frame(timeout_s)

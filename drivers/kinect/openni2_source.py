@@ -25,7 +25,7 @@ from numpy.typing import NDArray
 
 from core.records import DepthFrame, Intrinsics, frozen_array
 from drivers.kinect.errors import KinectError, KinectUnavailable
-from drivers.kinect.grabber import FrameGrabber, call_with_timeout
+from drivers.kinect.grabber import FrameGrabber, GrabbedFrames, call_with_timeout
 from drivers.kinect.source import DEFAULT_STALL_S, KINECT_V1_INTRINSICS, KinectSource
 
 log = logging.getLogger(__name__)
@@ -41,7 +41,7 @@ NITE_HINT = ("NiTE2 is not available, so the camera gives no player index: insta
 NITE_MODES = ("auto", "require", "off")
 
 
-class OpenNI2Source(KinectSource):
+class OpenNI2Source(GrabbedFrames, KinectSource):
     name = "openni2"
 
     def __init__(self, redist: str | None = None, nite: str = "auto", nite_redist: str | None = None,
@@ -145,13 +145,6 @@ class OpenNI2Source(KinectSource):
             log.warning("openni2: could not set the 1 mm %dx%d depth mode: %s", k.width_px, k.height_px, error)
         stream.start()
         return stream
-
-    def _read(self, timeout_s: float | None) -> DepthFrame:
-        pending, self._pending = self._pending, None
-        if pending is not None:
-            return pending
-        assert self._grabber is not None
-        return self._grabber.next_frame(timeout_s)
 
     def _close(self) -> None:
         self._shutdown()
