@@ -36,12 +36,14 @@ def test_rotate_heading_error(tmp_path: Path) -> None:
     assert m["heading_err_pct"]["slam"] <= 2.0
 
 
+@pytest.mark.timeout(900)
 def test_loop_ate(tmp_path: Path) -> None:
     m = run_sim(tmp_path, "loop", 1)
     assert m["ate_rmse_m"]["slam"] <= 0.3 * m["ate_rmse_m"]["odom"]
     assert m["ate_rmse_m"]["slam"] <= 0.15
 
 
+@pytest.mark.timeout(3000)  # twenty 140 s loops on two cores: about 8 minutes here
 def test_loop_nees_over_twenty_seeds(tmp_path: Path) -> None:
     with ProcessPoolExecutor(max_workers=2) as pool:
         nees = list(pool.map(_loop_nees, [(str(tmp_path), seed) for seed in range(1, 21)]))

@@ -54,6 +54,7 @@ def test_both_low_boxes_are_occupied_with_the_default_band(tmp_path: Path) -> No
 
 
 @pytest.mark.accuracy
+@pytest.mark.timeout(900)
 def test_featureless_room_size_from_the_map(tmp_path: Path) -> None:
     run(tmp_path, "--world", "featureless-room", "--drive", "figure8", "--seconds", "120", "--seed", "1")
     width, height = inner_extent_m(read_map(tmp_path), 0.0, 0.0)  # the start is the room's centre
@@ -61,6 +62,7 @@ def test_featureless_room_size_from_the_map(tmp_path: Path) -> None:
 
 
 @pytest.mark.accuracy
+@pytest.mark.timeout(1200)
 def test_lines_help_in_the_corridor(tmp_path: Path) -> None:
     both = run(tmp_path / "ekf", "--world", "corridor", "--drive", "loop", "--seed", "1", "--backend", "ekf")
     spikes = run(tmp_path / "spikes", "--world", "corridor", "--drive", "loop", "--seed", "1",
