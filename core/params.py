@@ -65,7 +65,7 @@ class DepthParams(Section):
     slice_row: int = param(240, lo=0, hi=479, step=1, unit="px", label="Slice row")
     band_floor_m: float = param(0.05, lo=0.0, hi=1.0, step=0.01, unit="m", label="Band floor")
     band_ceiling_m: float = param(1.80, lo=0.1, hi=3.0, step=0.05, unit="m", label="Band ceiling")
-    band_row_step: int = param(2, lo=1, hi=16, step=1, unit="rows", label="Band row step")
+    band_row_step: int = param(4, lo=1, hi=16, step=1, unit="rows", label="Band row step")
 
     def __post_init__(self) -> None:
         Section.__post_init__(self)
@@ -151,8 +151,8 @@ class GridParams(Section):
     clamp_logodds: float = param(6.0, lo=0.5, hi=50.0, step=0.5, unit="", label="Log-odds clamp")
     beyond_range_free_m: float = param(0.0, lo=0.0, hi=10.0, step=0.1, unit="m",
                                        label="Free space cleared by no-return beams")
-    beam_step: int = param(2, lo=1, hi=16, step=1, unit="beams", label="Free-space beam decimation")
-    every_frames: int = param(3, lo=1, hi=30, step=1, unit="frames", label="Grid update every")
+    beam_step: int = param(4, lo=1, hi=16, step=1, unit="beams", label="Free-space beam decimation")
+    every_frames: int = param(5, lo=1, hi=30, step=1, unit="frames", label="Grid update every")
 
 
 PEOPLE_METHODS = ("auto", "sdk", "segment", "off")

@@ -198,7 +198,7 @@ def _find_people(state: SlamState, inputs: StepInputs, pose: NDArray[np.float64]
 def _map_scan(state: SlamState, blanked: Blanked, intrinsics: Intrinsics, params: SlamParams,
               clock: _Clock) -> tuple[Scan | None, grid.GridMap | None]:
     """Step 7 for the grid: the band pseudo-scan integrated along the corrected pose."""
-    # The grid changes slowly: integrating every few frames (10 Hz at the default) is as good
+    # The grid changes slowly: integrating every few frames (6 Hz at the default) is as good
     # as every frame for the map and saves most of the band-scan and ray-casting cost.
     if params.frontend.grid != "on" or (state.grid is not None and state.frame_index % params.grid.every_frames):
         return None, state.grid

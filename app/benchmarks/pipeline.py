@@ -13,7 +13,8 @@ from core.lines import extract_lines
 from core.params import SlamParams
 from core.pipeline import SlamState, StepInputs, step
 from core.records import Pose2D, Scan
-from drivers.sim.lab import SimLab
+from drivers.sim.drive_script import load_drive
+from drivers.sim.lab import FRAME_DT_S, SimLab
 from drivers.sim.world import load_world
 
 STAGES = ("blank_ms", "slice_ms", "spikes_ms", "associate_ms", "ekf_ms", "band_ms", "pipeline_ms")
@@ -41,21 +42,23 @@ def grid_and_ransac_ms(repeats: int = 30) -> dict[str, float]:
 
 
 def run(min_landmarks: int = 30, frames: int = 150) -> dict[str, float]:
-    """Map the lab by turning in place until `min_landmarks` are in the state, then time `frames` steps."""
-    lab = SimLab(load_world("lab"), seed=1)
+    """Map the lab on the loop drive until `min_landmarks` are in the state, then time `frames` more steps."""
+    world = load_world("lab")
+    lab = SimLab(world, seed=1)
+    script = load_drive("loop", world.name)
     params = SlamParams()
     state = SlamState()
-    omega = 0.5
-    warmup = 0
-    while state.filter.landmark_count < min_landmarks and warmup < 3000:
-        tick = lab.tick(0.0, omega)
+    index = 0
+    while state.filter.landmark_count < min_landmarks and index < 3000:
+        tick = lab.tick(*script.command_at(index * FRAME_DT_S))
         state, _ = step(state, StepInputs(tick.frame, tick.odom, lab.intrinsics), params)
-        warmup += 1
+        index += 1
     timings: dict[str, list[float]] = {name: [] for name in STAGES}
     render_ms: list[float] = []
     grid_frames: list[float] = []  # whole-pipeline time of the frames that also update the grid
     for _ in range(frames):
-        tick = lab.tick(0.0, omega)
+        tick = lab.tick(*script.command_at(index * FRAME_DT_S))
+        index += 1
         start = time.perf_counter()
         lab.kinect.render(lab.link.body.pose, lab.time_s)
         render_ms.append(1e3 * (time.perf_counter() - start))
