@@ -14,6 +14,14 @@ LINK_COLOURS = {Link.RUNNING: "#2e9d4a", Link.CONNECTING: "#c9a100", Link.PAUSED
                 Link.ERROR: "#d02020", Link.CLOSED: "#777777"}
 
 
+PEOPLE_METHODS = {"sdk": "player index", "segment": "depth segmentation", "off": "not blanked"}
+
+
+def people_label(method: str) -> str:
+    """Which way people are being found, as the issue asks the window to show."""
+    return f"people: {PEOPLE_METHODS.get(method, method)}"
+
+
 def landmark_count(spikes: int, lines: int) -> str:
     return f"landmarks {spikes} + {lines} line{'' if lines == 1 else 's'}"
 
@@ -26,13 +34,15 @@ class StatusBar(QStatusBar):
         self.rate = QLabel("– fps")
         self.step_time = QLabel("step – ms")
         self.landmarks = QLabel(landmark_count(0, 0))
+        self.people = QLabel(people_label("sdk"))
         self.command = QLabel("v 0.00 ω 0.00")
         self.warning = QLabel("")
         self.warning.setStyleSheet("color: #d08000;")
-        widths = ((self.rate, 190), (self.step_time, 100), (self.landmarks, 170), (self.command, 300))
+        widths = ((self.rate, 190), (self.step_time, 100), (self.landmarks, 170), (self.people, 150),
+                  (self.command, 300))
         for label, width in widths:
             label.setMinimumWidth(width)  # fixed room: changing text must not relayout the bar 30 times a second
-        for label in (self.source, self.link, self.rate, self.step_time, self.landmarks, self.command):
+        for label in (self.source, self.link, self.rate, self.step_time, self.landmarks, self.people, self.command):
             self.addPermanentWidget(label)
         self.addWidget(self.warning, 1)
         self.set_link(Link.CLOSED)
@@ -60,5 +70,6 @@ class StatusBar(QStatusBar):
         self.rate.setText(f"{update.frame_rate_hz:4.1f} fps (view {gui_fps:4.1f})")
         self.step_time.setText(f"step {result.timings_ms.get('pipeline_ms', float('nan')):5.1f} ms")
         self.landmarks.setText(landmark_count(len(result.landmarks), len(result.line_landmarks)))
+        self.people.setText(people_label(result.people_method))
         v, omega = update.command
         self.command.setText(f"v {v:+.2f} m/s ω {omega:+.2f} rad/s  t {update.sim_time_s:6.1f} s")

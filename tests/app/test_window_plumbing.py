@@ -67,3 +67,10 @@ def test_the_application_icon_loads_at_every_size() -> None:
 
     sizes = {(s.width(), s.height()) for s in app_icon().availableSizes()}
     assert {(16, 16), (32, 32), (256, 256)} <= sizes
+
+
+def test_the_status_bar_says_how_people_are_found(qtbot, window) -> None:  # type: ignore[no-untyped-def]
+    qtbot.waitUntil(lambda: window.status.people.text() == "people: player index", timeout=5_000)
+    from app.window.status import people_label
+
+    assert people_label("segment") == "people: depth segmentation"
