@@ -116,7 +116,8 @@ def _median3(values: NDArray[np.float64]) -> NDArray[np.float64]:
     if values.size < 3:
         return values.copy()
     out = values.copy()
-    out[1:-1] = np.median(np.stack([values[:-2], values[1:-1], values[2:]]), axis=0)
+    a, b, c = values[:-2], values[1:-1], values[2:]
+    out[1:-1] = np.maximum(np.minimum(a, b), np.minimum(np.maximum(a, b), c))  # the median of three, sort-free
     return out
 
 
