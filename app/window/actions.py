@@ -41,11 +41,12 @@ def build_menus(window: MainWindow) -> dict[str, QAction]:
     acts["save"] = _action(window, "&Save parameters…", window.ask_save_params, QKeySequence.StandardKey.Save)
     acts["defaults"] = _action(window, "&Reset parameters to defaults", window.params.reset)
     acts["shot"] = _action(window, "Save &window image…", window.ask_screenshot, "Ctrl+P")
+    acts["export"] = _action(window, "&Export map, trajectories and landmarks…", window.ask_export, "Ctrl+E")
     acts["record"] = _action(window, "&Record session…", window.set_recording, "Ctrl+Shift+R", checkable=True)
     acts["replay"] = _action(window, "&Open session for replay…", window.ask_open_session, "Ctrl+Shift+O")
     acts["quit"] = _action(window, "&Quit", window.close, QKeySequence.StandardKey.Quit)
-    for key in ("connect", "disconnect", None, "record", "replay", None, "load", "save", "defaults", None, "shot",
-                None, "quit"):
+    for key in ("connect", "disconnect", None, "record", "replay", None, "load", "save", "defaults", None, "export",
+                "shot", None, "quit"):
         file_menu.addSeparator() if key is None else file_menu.addAction(acts[key])
     view_menu = bar.addMenu("&View")
     acts["follow"] = _action(window, "&Follow robot", window.map.follow.setChecked, "F", checkable=True)

@@ -97,6 +97,11 @@ def ask_save_image(parent: QWidget) -> Path | None:
     return Path(name) if name else None
 
 
+def ask_export_folder(parent: QWidget) -> Path | None:
+    name = QFileDialog.getExistingDirectory(parent, "Export map, trajectories and landmarks to", str(Path.home()))
+    return Path(name) if name else None
+
+
 SESSION_FILTER = "Sessions (*.mcap);;All files (*)"
 
 

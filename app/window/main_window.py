@@ -61,6 +61,7 @@ def default_sources(choice: ConnectChoice) -> SourceFactory | None:
 
 class MainWindow(QMainWindow):
     redrawn = Signal()
+    exported = Signal(str)  # the folder an export finished writing
 
     def __init__(self, settings: QSettings, params: SlamParams | None = None, tick_interval_ms: int = 33,
                  sources: SourceChooser = default_sources) -> None:
@@ -321,6 +322,24 @@ class MainWindow(QMainWindow):
             self.map.grid.draw(self.model.latest.result.grid, force=True)  # the newest grid, not a 4 Hz one
             self.status.show_update(self.model.latest, self.gui_fps(), force=True)
         return bool(self.grab().save(str(path)))
+
+    def ask_export(self) -> None:
+        folder = dialogs.ask_export_folder(self)
+        if folder is not None:
+            self.export_to(folder)
+
+    def export_to(self, folder: Path) -> bool:
+        """Write map, trajectories, landmarks and a map picture to `folder` (in the background)."""
+        from app.window.export import export_session
+
+        def done(names: list[str]) -> None:
+            self.status.set_warning(f"exported {len(names)} files to {folder}")
+            self.exported.emit(str(folder))
+
+        started = export_session(self.model, self.map, folder, done, self.status.set_warning)
+        if not started:
+            self.status.set_warning("nothing to export yet")
+        return started
 
     def show_about(self) -> None:
         dialogs.show_about(self)

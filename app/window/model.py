@@ -57,10 +57,12 @@ class SessionModel:
         self.slam = Trajectory()
         self.odom = Trajectory()
         self.truth = Trajectory()
+        self._stamped: list[tuple[float, Pose2D, Pose2D]] = []  # every frame, for the TUM export
 
     def accept(self, update: FrameUpdate) -> None:
         self.latest = update
         self.version += 1
+        self._stamped.append((update.result.stamp_s, update.result.pose, update.result.odom_pose))
         self.slam.append(update.result.pose)
         self.odom.append(update.result.odom_pose)
         if update.truth is not None:
@@ -69,7 +71,13 @@ class SessionModel:
     def clear_trajectories(self) -> None:
         for trajectory in (self.slam, self.odom, self.truth):
             trajectory.clear()
+        self._stamped = []
         self.version += 1
+
+    def stamped_poses(self) -> tuple[list[float], list[Pose2D], list[Pose2D]]:
+        """Stamps, SLAM poses and dead-reckoning poses of every frame since the last reset."""
+        rows = list(self._stamped)
+        return [r[0] for r in rows], [r[1] for r in rows], [r[2] for r in rows]
 
     def reset(self, source: SourceInfo | None = None) -> None:
         self.latest = None

@@ -74,3 +74,17 @@ def test_the_status_bar_says_how_people_are_found(qtbot, window) -> None:  # typ
     from app.window.status import people_label
 
     assert people_label("segment") == "people: depth segmentation"
+
+
+def test_export_writes_map_trajectories_landmarks_and_a_picture(qtbot, window, tmp_path) -> None:  # type: ignore[no-untyped-def]
+    qtbot.waitUntil(lambda: window.model.latest is not None and window.model.latest.result.grid is not None,
+                    timeout=10_000)
+    folder = tmp_path / "export"
+    with qtbot.waitSignal(window.exported, timeout=10_000):
+        assert window.export_to(folder)
+    names = {p.name for p in folder.iterdir()}
+    assert {"trajectory_est.tum", "trajectory_odom.tum", "landmarks.csv", "map.pgm", "map.yaml", "map.png",
+            "map_view.png"} <= names
+    lines = (folder / "trajectory_est.tum").read_text().splitlines()
+    assert lines and len(lines[0].split()) == 8
+    assert (folder / "map_view.png").read_bytes()[:4] == b"\x89PNG"
