@@ -61,11 +61,10 @@ def _record(path: Path, seconds: float) -> dict[str, float]:
 def _replay(path: Path, params: SlamParams, name: str) -> dict[str, float]:
     with open_session(path) as session:
         start = time.perf_counter()
-        frames = (FrameInput(f.frame, f.odom, f.intrinsics, f.truth) for f in session.frames())
-        record, _ = run_stream(prefetched(frames), params)
+        inputs = (FrameInput(f.frame, f.odom, f.intrinsics, f.truth) for f in session.frames())
+        record, _ = run_stream(prefetched(inputs), params)
         wall = time.perf_counter() - start
-    frames = len(record.stamps_s)
-    return {name: round(frames * FRAME_DT_S / wall, 2)}
+    return {name: round(len(record.stamps_s) * FRAME_DT_S / wall, 2)}
 
 
 def _decode(path: Path) -> dict[str, float]:
