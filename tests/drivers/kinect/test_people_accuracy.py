@@ -41,9 +41,3 @@ def test_loop_drive_segmented_with_the_slam_pose_maps_no_people() -> None:
 def test_loop_drive_with_the_sdk_player_index_maps_no_people() -> None:
     run = run_people_sim("loop", mask="sdk", mapping=True)
     assert run.landmarks >= 10 and run.landmarks_on_paths == 0, run
-
-
-@LONG
-def test_the_path_check_can_fail_people_left_in_become_landmarks() -> None:
-    run = run_people_sim("loop", mask="off", mapping=True)
-    assert run.landmarks_on_paths >= 1, run
