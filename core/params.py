@@ -195,8 +195,31 @@ class PeopleParams(Section):
             raise ValueError("people.max_height_m: must be above people.min_height_m")
 
 
+BLIND_FILLS = ("rep117", "seed")
+
+
+@dataclass(frozen=True, slots=True)
+class LaserParams(Section):
+    """The laser scanner and the merged Kinect + laser scan (seed 004), mounts in the robot frame.
+
+    `blind_fill` rep117: bins no sensor returned are NaN inside a sensor's field of view (no return, unknown)
+    or +inf in the blind spot; seed: every such bin reads the seed's 10 m.
+    """
+
+    SECTION: ClassVar[str] = "laser"
+    mount_x_m: float = param(0.0, lo=-1.0, hi=1.0, step=0.01, unit="m", label="Laser mount x")
+    mount_y_m: float = param(0.0, lo=-1.0, hi=1.0, step=0.01, unit="m", label="Laser mount y")
+    mount_yaw_rad: float = param(math.pi, lo=-math.pi, hi=math.pi, step=0.01, unit="rad", label="Laser mount yaw")
+    kinect_mount_x_m: float = param(0.0, lo=-1.0, hi=1.0, step=0.01, unit="m", label="Kinect mount x")
+    kinect_mount_y_m: float = param(0.0, lo=-1.0, hi=1.0, step=0.01, unit="m", label="Kinect mount y")
+    kinect_mount_yaw_rad: float = param(0.0, lo=-math.pi, hi=math.pi, step=0.01, unit="rad",
+                                        label="Kinect mount yaw")
+    blind_fill: str = choice("rep117", options=BLIND_FILLS, label="Blind spot")
+    bin_deg: float = param(0.352, lo=0.05, hi=5.0, step=0.001, unit="deg", label="Merged scan bin")
+
+
 SECTIONS: tuple[type[Section], ...] = (DepthParams, SpikeParams, AssociationParams, EkfParams, LineParams,
-                                       FrontendParams, GridParams, PeopleParams)
+                                       FrontendParams, GridParams, PeopleParams, LaserParams)
 
 
 @dataclass(frozen=True, slots=True)
@@ -209,6 +232,7 @@ class SlamParams:
     frontend: FrontendParams = field(default_factory=FrontendParams)
     grid: GridParams = field(default_factory=GridParams)
     people: PeopleParams = field(default_factory=PeopleParams)
+    laser: LaserParams = field(default_factory=LaserParams)
 
     def to_dict(self) -> dict[str, dict[str, Any]]:
         return {f.name: dataclasses.asdict(getattr(self, f.name)) for f in dataclasses.fields(self)}
