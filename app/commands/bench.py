@@ -34,6 +34,7 @@ def run(args: argparse.Namespace) -> int:
 
     results: dict[str, float] = dict(pipeline.run(frames=args.frames))
     parts = ["app.benchmarks.oi", "app.benchmarks.session", "app.benchmarks.logs", "app.benchmarks.people"]
+    parts += ["app.benchmarks.graph"]
     parts += ["app.benchmarks.gui"] if args.gui else []
     for name in parts:
         results.update(importlib.import_module(name).run())
