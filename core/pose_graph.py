@@ -57,6 +57,7 @@ class OptimiseParams(Section):
     method: str = choice("lm", options=("lm", "gn"), label="Method (LM, or Gauss-Newton with line search)")
     max_iterations: int = param(20, lo=1, hi=1000, step=1, unit="solves", label="Maximum iterations")
     rel_tol: float = param(1e-6, lo=0.0, hi=0.1, step=1e-6, unit="", label="Stop below relative cost decrease")
+    step_tol: float = param(1e-9, lo=0.0, hi=1.0, step=1e-9, unit="m, rad", label="Stop below largest step")
     kernel: str = choice("none", options=("none", "huber", "cauchy"), label="Robust kernel")
     kernel_width: float = param(3.0, lo=0.01, hi=1000.0, step=0.1, unit="sqrt(chi2)", label="Kernel width")
     robust_edges: str = choice("loop", options=("loop", "all"), label="Kernel applies to")
@@ -176,11 +177,13 @@ class _Run:
         s = self.state
         return linear_system(s.poses, self.arrays, s.errors, s.weights, self.pattern)
 
-    def accept(self, new: _State) -> None:
+    def accept(self, new: _State, dx: FloatArray) -> None:
         old = self.state.cost
         self.state = new
         if old - new.cost <= self.params.rel_tol * max(old, 1e-300):
             self.converged, self.message = True, "relative cost decrease below rel_tol"
+        elif float(np.abs(dx).max(initial=0.0)) <= self.params.step_tol:
+            self.converged, self.message = True, "step below step_tol"
 
     def lm_iteration(self) -> None:
         H, b = self.system()
@@ -194,7 +197,7 @@ class _Run:
         if rho > 0.0:
             self.damping *= max(1.0 / 3.0, 1.0 - (2.0 * rho - 1.0) ** 3)
             self.nu = 2.0
-            self.accept(new)
+            self.accept(new, dx)
         else:
             self._reject()
 
@@ -217,7 +220,7 @@ class _Run:
         for _ in range(12):  # backtracking line search on the robust cost
             new = _evaluate(apply_step(self.state.poses, step * dx, self.pattern), self.arrays, self.params)
             if new.cost <= self.state.cost:
-                self.accept(new)
+                self.accept(new, step * dx)
                 return
             step *= 0.5
             self.rejected += 1
