@@ -22,6 +22,7 @@ COMMANDS: dict[str, tuple[str, str]] = {
     "info": ("app.commands.info", "duration, topics, message counts and parameters of a session"),
     "log": ("app.commands.log", "headless run over a public dataset log (CARMEN, Mines, MRCLAM, ...)"),
     "relations": ("app.commands.relations", "score a TUM trajectory against ground-truth relations"),
+    "sweep": ("app.commands.sweep", "many headless runs over a parameter grid, locally or on a Dask cluster"),
 }
 WINDOW_MODULE = "app.commands.window"
 
