@@ -37,10 +37,12 @@ class UrgLaser(LaserSource):
         self._clock = scip.TimestampUnwrapper()
         self._offset_s = math.inf
         self.params: dict[str, str] = {}
+        self._request = b""
+        self.echo_mismatches = 0
 
     @property
     def corrupt_frames(self) -> int:
-        return self._parser.corrupt_replies
+        return self._parser.corrupt_replies + self.echo_mismatches
 
     def _ask(self, port: serial.SerialBase, command: bytes, statuses: tuple[str, ...]) -> scip.Reply:
         echo = command.strip()
@@ -70,13 +72,22 @@ class UrgLaser(LaserSource):
             raise LaserUnavailable(f"{self.port}: PP reply lacks a usable {error}") from error
         command = scip.md_command(self._amin, self._amax, self.cluster)
         self._ask(port, command, (scip.STATUS_OK,))
+        self._request = command.strip()
 
     def _stop(self, port: serial.SerialBase) -> None:
         port.write(scip.QT)  # QT stops the scans and switches the laser off
 
     def _feed(self, data: bytes, now_s: float) -> list[Scan]:
-        return [self._to_scan(m, now_s) for m in self._parser.feed(data)
-                if isinstance(m, scip.ScanReply) and m.status == scip.STATUS_SCAN]
+        scans = []
+        for message in self._parser.feed(data):
+            if not isinstance(message, scip.ScanReply) or message.status != scip.STATUS_SCAN:
+                continue
+            # The echo carries no checksum: it must repeat the request up to the remaining-scans count.
+            if message.echo[:13] != self._request[:13]:
+                self.echo_mismatches += 1
+                continue
+            scans.append(self._to_scan(message, now_s))
+        return scans
 
     def _to_scan(self, reply: scip.ScanReply, now_s: float) -> Scan:
         device_s = self._clock.unwrap(reply.timestamp_ms) / 1000.0
