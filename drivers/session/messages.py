@@ -18,7 +18,7 @@ from numpy.typing import NDArray
 from rosbags.typesys import Stores, get_typestore
 from rosbags.typesys.store import Typestore
 
-from core.records import DepthFrame, Intrinsics, Landmark, OdomDelta, Pose2D, frozen_array
+from core.records import DepthFrame, Intrinsics, Landmark, OdomDelta, Pose2D, Scan, frozen_array
 from drivers.session import topics
 
 MAX_STAMP_NS = 2**63 - 1
@@ -195,6 +195,45 @@ def twist(v_mps: float, omega_radps: float) -> bytes:
 def twist_of(data: bytes | memoryview) -> tuple[float, float]:
     msg = decode(data, topics.CMD_VEL.msgtype)
     return float(msg.linear.x), float(msg.angular.z)
+
+
+# --- laser scans -----------------------------------------------------------------------------------
+LASER_FRAME = "laser"
+
+
+def scan_increment(scan: Scan) -> float:
+    """The beam spacing of an evenly spaced scan (0 for fewer than two beams); ValueError if uneven."""
+    angles = np.asarray(scan.angles_rad, dtype=float)
+    if len(angles) != len(scan.ranges_m):
+        raise ValueError(f"scan has {len(angles)} angles but {len(scan.ranges_m)} ranges")
+    if len(angles) < 2:
+        return 0.0
+    increment = float((angles[-1] - angles[0]) / (len(angles) - 1))
+    if not np.allclose(np.diff(angles), increment, rtol=0.0, atol=1e-6):
+        raise ValueError("a LaserScan needs evenly spaced beams; this scan's angles are not")
+    return increment
+
+
+def laser_scan(scan: Scan, ns: int, frame_id: str = LASER_FRAME, scan_time_s: float = 0.0) -> bytes:
+    """A Scan as sensor_msgs/LaserScan: its beams must be evenly spaced (NaN and +-inf travel as they are)."""
+    angles = np.asarray(scan.angles_rad, dtype=float)
+    count = len(angles)
+    increment = scan_increment(scan)
+    msg = build(topics.SCAN.msgtype, header=header(ns, frame_id),
+                angle_min=float(angles[0]) if count else 0.0, angle_max=float(angles[-1]) if count else 0.0,
+                angle_increment=increment, scan_time=float(scan_time_s),
+                range_min=float(scan.range_min_m), range_max=float(scan.range_max_m),
+                ranges=np.asarray(scan.ranges_m, dtype=np.float32), intensities=np.zeros(0, dtype=np.float32))
+    return encode(msg, topics.SCAN.msgtype)
+
+
+def scan_of(data: bytes | memoryview, stamp_s: float | None = None) -> Scan:
+    """A LaserScan as a Scan (float64 ranges from the float32 ones), stamped by its header unless given."""
+    msg = decode(data, topics.SCAN.msgtype)
+    ranges = np.asarray(msg.ranges, dtype=np.float64)
+    angles = float(msg.angle_min) + float(msg.angle_increment) * np.arange(len(ranges), dtype=np.float64)
+    stamp = header_s(msg) if stamp_s is None else stamp_s
+    return Scan(stamp, frozen_array(angles), frozen_array(ranges), float(msg.range_min), float(msg.range_max))
 
 
 # --- ground truth ----------------------------------------------------------------------------------

@@ -26,7 +26,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from core.params import SlamParams
-from core.records import DepthFrame, Intrinsics, Landmark, OdomDelta, Pose2D, Truth
+from core.records import DepthFrame, Intrinsics, Landmark, OdomDelta, Pose2D, Scan, Truth
 from drivers.session import messages, topics
 from drivers.session.mcap_writer import McapWriter
 
@@ -166,6 +166,11 @@ class SessionRecorder:
         self._put(topics.SLAM_POSE, stamp_s, (pose, np.array(pose_cov, dtype=float).reshape(3, 3)))
         self._put(topics.SLAM_LANDMARKS, stamp_s, tuple(landmarks))
 
+    def record_scan(self, scan: Scan, frame_id: str = messages.LASER_FRAME) -> None:
+        """A laser scan on /scan (sensor_msgs/LaserScan), in its laser's frame; uneven beams are a ValueError."""
+        messages.scan_increment(scan)
+        self._put(topics.SCAN, scan.stamp_s, (scan, frame_id))
+
     def close(self, wait: bool = True) -> None:
         """Write what is queued, then the index and footer; raises OSError if writing failed."""
         with self._cond:
@@ -254,6 +259,8 @@ class SessionRecorder:
             payload = messages.slam_pose(data[0], data[1], ns)
         elif topic is topics.SLAM_LANDMARKS:
             payload = messages.landmark_markers(data, ns)
+        elif topic is topics.SCAN:
+            payload = messages.laser_scan(data[0], ns, data[1])
         else:
             payload = messages.json_string(data)
         self._message(topic, ns, payload)

@@ -51,10 +51,13 @@ SLAM_POSE = Topic("/slam/pose", "geometry_msgs/msg/PoseWithCovarianceStamped",
                   "optional SLAM estimate: pose in the map frame, covariance over x, y and yaw")
 SLAM_LANDMARKS = Topic("/slam/landmarks", "visualization_msgs/msg/MarkerArray",
                        "optional SLAM landmarks as cylinders whose footprint is the 2-sigma covariance ellipse")
+SCAN = Topic("/scan", "sensor_msgs/msg/LaserScan",
+             "laser scans in the laser frame (REP-103, counter-clockwise, evenly spaced beams), REP 117: NaN "
+             "invalid, +inf nothing within range_max, -inf nearer than range_min; ranges float32")
 
 # Declared at the start of every session (so even a file cut off early lists them); the rest on first use.
 CORE = (SESSION, PARAMS, DEPTH, CAMERA_INFO, ODOM_DELTA, ODOM, FRAME, CMD_VEL, EVENTS)
-OPTIONAL = (TRUTH, PEOPLE, SLAM_POSE, SLAM_LANDMARKS)
+OPTIONAL = (TRUTH, PEOPLE, SLAM_POSE, SLAM_LANDMARKS, SCAN)
 ALL = CORE + OPTIONAL
 REQUIRED = (SESSION, PARAMS, DEPTH, CAMERA_INFO, ODOM_DELTA, FRAME)  # what a replay cannot do without
 BY_NAME = {t.name: t for t in ALL}
