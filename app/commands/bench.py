@@ -33,7 +33,8 @@ def run(args: argparse.Namespace) -> int:
     from app.benchmarks import pipeline
 
     results: dict[str, float] = dict(pipeline.run(frames=args.frames))
-    parts = ["app.benchmarks.oi", "app.benchmarks.session", "app.benchmarks.logs", "app.benchmarks.people"]
+    parts = ["app.benchmarks.oi", "app.benchmarks.session", "app.benchmarks.logs", "app.benchmarks.people",
+             "app.benchmarks.laser"]
     parts += ["app.benchmarks.graph"]
     parts += ["app.benchmarks.gui"] if args.gui else []
     for name in parts:

@@ -151,7 +151,7 @@ class SimUrgServer(SerialSocketServer):
         name, start, end, cluster, interval, three = self._stream
         t_s = now_s - self._t0
         scan = render_scan(self.world, self.pose_at(t_s), t_s, self.model, self.rng)
-        values = self._encode_ranges(scan.ranges_m[start - self.amin: end - self.amin + 1], cluster, three)
+        values = encode_ranges(scan.ranges_m[start - self.amin: end - self.amin + 1], cluster, three)
         if self._remaining > 0:
             self._remaining -= 1
         left = max(self._remaining, 0)
@@ -163,17 +163,19 @@ class SimUrgServer(SerialSocketServer):
         if self._remaining == 0:
             self._stream = None
 
-    def _encode_ranges(self, ranges_m: np.ndarray, cluster: int, three: bool) -> bytes:
-        n = math.ceil(len(ranges_m) / cluster)
-        padded = np.full(n * cluster, np.inf)
-        padded[: len(ranges_m)] = ranges_m
-        grouped = padded.reshape(n, cluster)
-        finite = np.isfinite(grouped)
-        nearest = np.where(finite, grouped, np.inf).min(axis=1)
-        mm = np.where(np.isfinite(nearest), np.rint(nearest * 1000.0), np.nan)
-        error = np.any(np.isnan(grouped) | (grouped == -np.inf), axis=1) & ~np.isfinite(nearest)
-        codes = np.where(np.isfinite(mm), mm, np.where(error, ERROR_CODE, NO_RETURN_CODE)).astype(np.int64)
-        chars = 3 if three else 2
-        codes = np.minimum(codes, (1 << (6 * chars)) - 1)
-        digits = np.stack([(codes >> (6 * (chars - 1 - i))) & 0x3F for i in range(chars)], axis=1) + 0x30
-        return digits.astype(np.uint8).tobytes()
+
+def encode_ranges(ranges_m: np.ndarray, cluster: int = 1, three: bool = True) -> bytes:
+    """Ranges in metres as SCIP data characters: each cluster's nearest return in mm, else a code."""
+    n = math.ceil(len(ranges_m) / cluster)
+    padded = np.full(n * cluster, np.inf)
+    padded[: len(ranges_m)] = ranges_m
+    grouped = padded.reshape(n, cluster)
+    finite = np.isfinite(grouped)
+    nearest = np.where(finite, grouped, np.inf).min(axis=1)
+    mm = np.where(np.isfinite(nearest), np.rint(nearest * 1000.0), np.nan)
+    error = np.any(np.isnan(grouped) | (grouped == -np.inf), axis=1) & ~np.isfinite(nearest)
+    codes = np.where(np.isfinite(mm), mm, np.where(error, ERROR_CODE, NO_RETURN_CODE)).astype(np.int64)
+    chars = 3 if three else 2
+    codes = np.minimum(codes, (1 << (6 * chars)) - 1)
+    digits = np.stack([(codes >> (6 * (chars - 1 - i))) & 0x3F for i in range(chars)], axis=1) + 0x30
+    return digits.astype(np.uint8).tobytes()
