@@ -102,7 +102,7 @@ def test_rep117_keeps_the_sensor_readings_and_seed_fills_ten_metres() -> None:
     assert np.all(np.isfinite(seed.scan.ranges_m))
     assert np.all(seed.scan.ranges_m[seed.source == SOURCE_NONE] == SEED_BLIND_RANGE_M)
     assert np.count_nonzero(seed.scan.ranges_m == SEED_BLIND_RANGE_M) == 1024 - (769 - 150)
-    assert SEED_BLIND_RANGE_M > seed.scan.range_max_m  # filtered as beyond range, as in the seed
+    assert seed.scan.range_max_m < SEED_BLIND_RANGE_M  # filtered as beyond range, as in the seed
 
 
 def test_an_endpoint_beats_another_sensors_no_return_and_too_near_beats_both() -> None:
