@@ -36,6 +36,7 @@ def run(args: argparse.Namespace) -> int:
     parts = ["app.benchmarks.oi", "app.benchmarks.session", "app.benchmarks.logs", "app.benchmarks.people",
              "app.benchmarks.laser"]
     parts += ["app.benchmarks.graph"]
+    parts += ["app.benchmarks.sweep"]
     parts += ["app.benchmarks.gui"] if args.gui else []
     for name in parts:
         results.update(importlib.import_module(name).run())
