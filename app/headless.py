@@ -22,14 +22,17 @@ from drivers.sim.kinect import KinectModel
 from drivers.sim.lab import FRAME_DT_S, SimLab, SimTick
 
 log = logging.getLogger(__name__)
-BACKENDS = {"ekf": "both", "ekf-spikes": "spikes", "ekf-lines": "lines"}  # name -> frontend.landmarks
+# name -> (frontend.backend, frontend.landmarks); the scan-matching backends use no landmarks
+BACKENDS = {"ekf": ("ekf", "both"), "ekf-spikes": ("ekf", "spikes"), "ekf-lines": ("ekf", "lines"),
+            "hector": ("hector", "both"), "rbpf": ("rbpf", "both")}
 
 
 def with_backend(params: SlamParams, backend: str) -> SlamParams:
     """The parameters for a backend name; an unknown name is an error listing the known ones."""
     if backend not in BACKENDS:
         raise ValueError(f"unknown backend {backend!r} (known: {', '.join(BACKENDS)})")
-    return params.with_value("frontend.landmarks", BACKENDS[backend])
+    slam, landmarks = BACKENDS[backend]
+    return params.with_value("frontend.backend", slam).with_value("frontend.landmarks", landmarks)
 
 
 @dataclass

@@ -130,11 +130,15 @@ class LineParams(Section):
     max_rho_diff_m: float = param(0.3, lo=0.01, hi=2.0, step=0.01, unit="m", label="Line gate distance cap")
 
 
+SLAM_BACKENDS = ("ekf", "hector", "rbpf")
+
+
 @dataclass(frozen=True, slots=True)
 class FrontendParams(Section):
-    """Which landmarks feed the EKF; the backends ekf-spikes, ekf-lines and ekf choose it."""
+    """Which SLAM backend runs, and which landmarks feed the EKF (the backends ekf-spikes, ekf-lines, ekf)."""
 
     SECTION: ClassVar[str] = "frontend"
+    backend: str = choice("ekf", options=SLAM_BACKENDS, label="SLAM backend")
     landmarks: str = choice("both", options=("spikes", "lines", "both"), label="Landmarks")
     grid: str = choice("on", options=("on", "off"), label="Occupancy grid")
 
@@ -218,8 +222,49 @@ class LaserParams(Section):
     bin_deg: float = param(0.352, lo=0.05, hi=5.0, step=0.001, unit="deg", label="Merged scan bin")
 
 
+@dataclass(frozen=True, slots=True)
+class HectorParams(Section):
+    """Scan-to-map matching on a multi-resolution grid (Kohlbrecher et al. 2011); see core/hector.py."""
+
+    SECTION: ClassVar[str] = "hector"
+    levels: int = param(3, lo=1, hi=5, step=1, unit="levels", label="Map levels")
+    map_update_distance_m: float = param(0.4, lo=0.0, hi=5.0, step=0.05, unit="m", label="Map update distance")
+    map_update_angle_rad: float = param(0.9, lo=0.0, hi=3.2, step=0.05, unit="rad", label="Map update angle")
+    iterations: int = param(8, lo=1, hi=50, step=1, unit="", label="Iterations per level")
+    residual_sigma: float = param(0.2, lo=0.01, hi=1.0, step=0.01, unit="", label="Map residual scale")
+    max_range_m: float = param(12.0, lo=0.5, hi=80.0, step=0.5, unit="m", label="Usable range")
+    use_odometry: str = choice("on", options=("on", "off"), label="Odometry prior")
+    odom_sigma_xy_m: float = param(0.01, lo=0.0005, hi=1.0, step=0.0005, unit="m", label="Odometry noise floor")
+    odom_sigma_per_m: float = param(0.2, lo=0.0, hi=2.0, step=0.01, unit="m/m", label="Odometry noise per m")
+    odom_sigma_yaw_rad: float = param(0.01, lo=0.0005, hi=1.0, step=0.0005, unit="rad", label="Turn noise floor")
+    odom_sigma_per_rad: float = param(0.3, lo=0.0, hi=2.0, step=0.01, unit="rad/rad", label="Turn noise per rad")
+    window_refresh_m: float = param(1.0, lo=0.1, hi=10.0, step=0.1, unit="m", label="Match window refresh")
+    degenerate_above: float = param(0.97, lo=0.0, hi=1.0, step=0.01, unit="", label="Degenerate match warning")
+
+
+@dataclass(frozen=True, slots=True)
+class RbpfParams(Section):
+    """Rao-Blackwellized particle filter (Grisetti et al. 2007) with GMapping's parameter names and defaults."""
+
+    SECTION: ClassVar[str] = "rbpf"
+    particles: int = param(30, lo=1, hi=300, step=1, unit="", label="Particles")
+    linearUpdate: float = param(1.0, lo=0.0, hi=5.0, step=0.05, unit="m", label="Linear update")  # noqa: N815
+    angularUpdate: float = param(0.5, lo=0.0, hi=3.2, step=0.05, unit="rad", label="Angular update")  # noqa: N815
+    map_update_interval: float = param(5.0, lo=0.0, hi=60.0, step=0.5, unit="s", label="Map publish interval")
+    minimumScore: float = param(0.0, lo=0.0, hi=1.0, step=0.01, unit="", label="Minimum match score")  # noqa: N815
+    srr: float = param(0.1, lo=0.0, hi=2.0, step=0.01, unit="m/m", label="Translation noise per m (srr)")
+    srt: float = param(0.2, lo=0.0, hi=2.0, step=0.01, unit="rad/m", label="Rotation noise per m (srt)")
+    str: float = param(0.1, lo=0.0, hi=2.0, step=0.01, unit="m/rad", label="Translation noise per rad (str)")
+    stt: float = param(0.2, lo=0.0, hi=2.0, step=0.01, unit="rad/rad", label="Rotation noise per rad (stt)")
+    resampleThreshold: float = param(0.5, lo=0.0, hi=1.0, step=0.05, unit="N", label="Resample below N_eff/N")  # noqa: N815
+    ogain: float = param(3.0, lo=1.0, hi=100.0, step=0.5, unit="", label="Likelihood smoothing gain")
+    lskip: int = param(0, lo=0, hi=20, step=1, unit="beams", label="Beams skipped in the likelihood")
+    seed: int = param(0, lo=0, hi=2**31 - 1, step=1, unit="", label="Random seed")
+
+
 SECTIONS: tuple[type[Section], ...] = (DepthParams, SpikeParams, AssociationParams, EkfParams, LineParams,
-                                       FrontendParams, GridParams, PeopleParams, LaserParams)
+                                       FrontendParams, GridParams, PeopleParams, LaserParams, HectorParams,
+                                       RbpfParams)
 
 
 @dataclass(frozen=True, slots=True)
@@ -233,6 +278,8 @@ class SlamParams:
     grid: GridParams = field(default_factory=GridParams)
     people: PeopleParams = field(default_factory=PeopleParams)
     laser: LaserParams = field(default_factory=LaserParams)
+    hector: HectorParams = field(default_factory=HectorParams)
+    rbpf: RbpfParams = field(default_factory=RbpfParams)
 
     def to_dict(self) -> dict[str, dict[str, Any]]:
         return {f.name: dataclasses.asdict(getattr(self, f.name)) for f in dataclasses.fields(self)}

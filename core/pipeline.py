@@ -21,6 +21,7 @@ from numpy.typing import NDArray
 
 from core import ekf, grid
 from core.association import associate
+from core.backend_view import BackendView
 from core.depth import Blanked, SlicePoints, band_scan, blank, slice_row
 from core.landmark_map import (
     LandmarkMeta,
@@ -37,6 +38,7 @@ from core.lines import Lines, extract_lines
 from core.params import SlamParams
 from core.people import PeopleModel, PersonBlob, resolve_method, segment_people
 from core.records import DepthFrame, Intrinsics, Landmark, LineLandmark, OdomDelta, Pose2D, Scan, frozen_array
+from core.scan_pipeline import BackendState, backend_pose, scan_step
 from core.spikes import Spikes, spikes
 
 __all__ = ["SlamState", "StepInputs", "StepResult", "ObservationView", "step", "landmarks_of", "line_landmarks_of"]
@@ -58,9 +60,12 @@ class SlamState:
     grid: grid.GridMap | None = None
     people: PeopleModel = field(default_factory=PeopleModel)  # the background for depth-only people finding
     rng_seed: int = 0  # RANSAC sampling is seeded per frame from this, so runs repeat exactly
+    scan_backend: BackendState | None = None  # hector / rbpf state when one of them is the backend
 
     @property
     def pose(self) -> Pose2D:
+        if self.scan_backend is not None:
+            return backend_pose(self.scan_backend)
         x = self.filter.x
         return Pose2D(float(x[0]), float(x[1]), float(x[2]))
 
@@ -105,9 +110,12 @@ class StepResult:
     grid: grid.GridMap | None = None
     people_method: str = "sdk"  # how this frame's people were found: "sdk", "segment" or "off"
     people: tuple[PersonBlob, ...] = ()
+    backend: BackendView | None = None  # match quality, particles: the scan-matching backends only
 
 
 def step(state: SlamState, inputs: StepInputs, params: SlamParams) -> tuple[SlamState, StepResult]:
+    if params.frontend.backend != "ekf":
+        return scan_step(state, inputs, params)
     clock = _Clock()
     use = params.frontend.landmarks
     odom = inputs.odom

@@ -1,0 +1,253 @@
+"""GMapping-style Rao-Blackwellized particle filter SLAM (seed 001 Eq. 10-11, Grisetti et al. 2007).
+
+Each particle carries a pose and its own grid map (tiles shared copy-on-write,
+core.tiled_grid). Between filter updates the odometry is accumulated; once
+the robot has moved `linearUpdate` or turned `angularUpdate`:
+
+1. each particle draws a pose from GMapping's motion model (srr, srt, str, stt);
+2. the improved proposal: the scan is matched against the particle's own map
+   from that draw, with the motion model as a Gaussian prior; the new pose is
+   drawn from the Gaussian around the match's mode (its covariance the inverse
+   of the match information, Grisetti et al. Eq. 18-19);
+3. the importance weight is the Laplace estimate of the proposal's normaliser,
+   eta = integral p(z | x, m) p(x | x', u) dx, from the match's cost and
+   information (Eq. 20); costs are divided by `ogain` as GMapping smooths
+   its likelihood, so one scan does not decide the whole filter;
+4. selective resampling: only when N_eff = 1 / sum w^2 < resampleThreshold N,
+   with filterpy's `systematic_resample`;
+5. the scan is integrated into each surviving particle's map at its pose
+   (once per distinct parent after resampling: copies share the result).
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Sequence
+from dataclasses import dataclass, replace
+
+import numpy as np
+from filterpy.monte_carlo import systematic_resample
+from numpy.typing import NDArray
+
+from core.grid import GridMap
+from core.hector import ScanInput, integrate_tiled, sensor_points
+from core.params import GridParams, HectorParams, RbpfParams
+from core.records import Pose2D, wrap_angle
+from core.scan_match import MatchOptions, MatchResult, PosePrior, ProbabilityMap, match
+from core.tiled_grid import TiledGrid
+
+FloatArray = NDArray[np.float64]
+
+
+@dataclass(frozen=True, slots=True)
+class PathNode:
+    """One pose of a particle's trajectory; descendants share their ancestors' nodes."""
+
+    stamp_s: float
+    pose: Pose2D
+    parent: PathNode | None
+
+
+@dataclass(frozen=True, slots=True)
+class Particle:
+    pose: Pose2D  # at the last filter update
+    grid: TiledGrid
+    log_weight: float
+    path: PathNode | None
+
+
+@dataclass(frozen=True, slots=True)
+class RbpfState:
+    particles: tuple[Particle, ...] = ()
+    since_update: Pose2D = Pose2D(0.0, 0.0, 0.0)  # odometry accumulated since the last filter update
+    updates: int = 0
+    resamples: int = 0
+    neff: float = 0.0
+    last_match: MatchResult | None = None  # the best particle's, at the last update
+
+    def best_index(self) -> int:
+        return int(np.argmax([p.log_weight for p in self.particles])) if self.particles else 0
+
+    def poses(self) -> FloatArray:
+        """Every particle's current pose (N, 3): its pose at the last update moved by the odometry since."""
+        out = np.zeros((len(self.particles), 3))
+        for i, p in enumerate(self.particles):
+            q = p.pose.compose(self.since_update)
+            out[i] = (q.x_m, q.y_m, q.yaw_rad)
+        return out
+
+    def best_pose(self) -> Pose2D:
+        if not self.particles:
+            return self.since_update
+        return self.particles[self.best_index()].pose.compose(self.since_update)
+
+
+def path_of(node: PathNode | None) -> list[tuple[float, Pose2D]]:
+    """A particle's trajectory, oldest first."""
+    out = []
+    while node is not None:
+        out.append((node.stamp_s, node.pose))
+        node = node.parent
+    return out[::-1]
+
+
+def normalised_weights(log_weights: Sequence[float]) -> FloatArray:
+    lw = np.asarray(log_weights, dtype=np.float64)
+    w = np.exp(lw - lw.max())
+    return np.asarray(w / w.sum())
+
+
+def effective_sample_size(weights: FloatArray) -> float:
+    """N_eff = 1 / sum w_i^2 for normalised weights (Grisetti et al. Eq. 21)."""
+    return float(1.0 / np.sum(np.square(weights)))
+
+
+def seeded_systematic_resample(weights: FloatArray, seed: tuple[int, int]) -> NDArray[np.intp]:
+    """filterpy's systematic resampling, made repeatable.
+
+    filterpy draws its one uniform offset from numpy's global generator; we
+    seed that generator for the call and restore its state after, so runs
+    repeat exactly and nothing else sees the change.
+    """
+    saved = np.random.get_state()
+    try:
+        np.random.seed(np.random.SeedSequence(seed).generate_state(1)[0])
+        return np.asarray(systematic_resample(weights), dtype=np.intp)
+    finally:
+        np.random.set_state(saved)
+
+
+def motion_sigmas(delta: Pose2D, params: RbpfParams) -> FloatArray:
+    """GMapping's MotionModel::drawFromMotion standard deviations for a relative motion."""
+    dx, dy, dth = abs(delta.x_m), abs(delta.y_m), abs(delta.yaw_rad)
+    sxy = 0.3 * params.srr
+    return np.array([
+        params.srr * dx + params.str * dth + sxy * dy,
+        params.srr * dy + params.str * dth + sxy * dx,
+        params.stt * dth + params.srt * math.hypot(dx, dy),
+    ])
+
+
+def draw_from_motion(pose: Pose2D, delta: Pose2D, params: RbpfParams, rng: np.random.Generator) -> Pose2D:
+    noise = rng.normal(0.0, 1.0, 3) * motion_sigmas(delta, params)
+    noisy = Pose2D(delta.x_m + noise[0], delta.y_m + noise[1], wrap_angle(delta.yaw_rad + noise[2]))
+    return pose.compose(noisy)
+
+
+def step(state: RbpfState, inputs: ScanInput, params: RbpfParams, hector: HectorParams,
+         grid_params: GridParams) -> RbpfState:
+    """Accumulate the odometry; run a filter update once the robot moved or turned enough."""
+    since = state.since_update.compose(inputs.odom.as_pose())
+    if not state.particles:
+        return _first_scan(inputs, params, hector, grid_params)
+    moved = math.hypot(since.x_m, since.y_m)
+    if moved < params.linearUpdate and abs(since.yaw_rad) < params.angularUpdate:
+        return replace(state, since_update=since)
+    return filter_update(replace(state, since_update=since), inputs, params, hector, grid_params)
+
+
+def _first_scan(inputs: ScanInput, params: RbpfParams, hector: HectorParams, grid_params: GridParams) -> RbpfState:
+    origin = Pose2D(0.0, 0.0, 0.0)
+    grid = integrate_tiled(TiledGrid(grid_params.resolution_m), inputs.scan, origin.compose(inputs.mount),
+                           grid_params, hector.max_range_m)
+    node = PathNode(inputs.scan.stamp_s, origin, None)
+    particles = tuple(Particle(origin, grid, 0.0, node) for _ in range(params.particles))
+    return RbpfState(particles=particles, neff=float(params.particles))
+
+
+def filter_update(state: RbpfState, inputs: ScanInput, params: RbpfParams, hector: HectorParams,
+                  grid_params: GridParams) -> RbpfState:
+    rng = np.random.default_rng((params.seed, state.updates))
+    points = sensor_points(inputs, hector.max_range_m)[:: params.lskip + 1]
+    options = MatchOptions(iterations=hector.iterations, residual_sigma=hector.residual_sigma)
+    moved = [propose(p, state.since_update, points, params, hector, options, rng) for p in state.particles]
+    log_w = [p.log_weight + lw for p, (_, lw, _) in zip(state.particles, moved, strict=True)]
+    weights = normalised_weights(log_w)
+    neff = effective_sample_size(weights)
+    poses = [pose for pose, _, _ in moved]
+    best = int(np.argmax(weights))
+    parents = list(range(len(poses)))
+    log_w_new = list(np.log(weights))
+    resamples = state.resamples
+    if neff < params.resampleThreshold * len(poses):
+        parents = [int(i) for i in seeded_systematic_resample(weights, (params.seed, state.updates))]
+        log_w_new = [0.0] * len(parents)
+        resamples += 1
+    particles = _integrate(state.particles, poses, parents, log_w_new, inputs, hector, grid_params)
+    return RbpfState(particles, Pose2D(0.0, 0.0, 0.0), state.updates + 1, resamples, neff, moved[best][2])
+
+
+def _integrate(old: Sequence[Particle], poses: Sequence[Pose2D], parents: Sequence[int], log_w: Sequence[float],
+               inputs: ScanInput, hector: HectorParams, grid_params: GridParams) -> tuple[Particle, ...]:
+    """Each surviving particle's map with the scan added; copies of one parent share the new map."""
+    done: dict[int, tuple[TiledGrid, PathNode]] = {}
+    out = []
+    for parent, lw in zip(parents, log_w, strict=True):
+        if parent not in done:
+            pose = poses[parent]
+            grid = integrate_tiled(old[parent].grid, inputs.scan, pose.compose(inputs.mount), grid_params,
+                                   hector.max_range_m)
+            done[parent] = (grid, PathNode(inputs.scan.stamp_s, pose, old[parent].path))
+        grid, node = done[parent]
+        out.append(Particle(poses[parent], grid, float(lw), node))
+    return tuple(out)
+
+
+def propose(particle: Particle, since: Pose2D, points: FloatArray, params: RbpfParams, hector: HectorParams,
+            options: MatchOptions, rng: np.random.Generator) -> tuple[Pose2D, float, MatchResult]:
+    """The improved proposal for one particle: (new pose, log weight increment, match)."""
+    predicted = particle.pose.compose(since)
+    sigmas = np.maximum(motion_sigmas(since, params), [0.01, 0.01, 0.005])
+    prior = PosePrior(predicted, _world_information(sigmas, particle.pose.yaw_rad))
+    start = draw_from_motion(particle.pose, since, params, rng)
+    levels = local_levels(particle.grid, predicted, points, hector.levels)
+    result = match(levels, points, start, options, prior)
+    if not result.matched or result.score < params.minimumScore:
+        return start, -0.5 * _cost_at(levels, points, start, options, prior) / params.ogain, result
+    cov = np.linalg.inv(result.information)
+    draw = rng.multivariate_normal(np.zeros(3), 0.5 * (cov + cov.T))
+    mode = result.pose
+    pose = Pose2D(mode.x_m + draw[0], mode.y_m + draw[1], wrap_angle(mode.yaw_rad + draw[2]))
+    _, logdet = np.linalg.slogdet(result.information)
+    return pose, -0.5 * result.cost / params.ogain - 0.5 * logdet, result
+
+
+def _world_information(sigmas: FloatArray, yaw_rad: float) -> FloatArray:
+    """The motion model's noise, given in the robot frame, as information in the world frame."""
+    c, s = math.cos(yaw_rad), math.sin(yaw_rad)
+    rot = np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]])
+    cov = rot @ np.diag(np.square(sigmas)) @ rot.T
+    return np.asarray(np.linalg.inv(cov))
+
+
+def _cost_at(levels: Sequence[ProbabilityMap], points: FloatArray, pose: Pose2D, options: MatchOptions,
+             prior: PosePrior) -> float:
+    """The match objective at a pose without moving it (for a particle whose match was rejected)."""
+    fixed = MatchOptions(iterations=0, residual_sigma=options.residual_sigma, min_points=options.min_points)
+    return match(levels[-1:], points, pose, fixed, prior).cost
+
+
+def local_levels(grid: TiledGrid, around: Pose2D, points: FloatArray, levels: int) -> tuple[ProbabilityMap, ...]:
+    """The particle's map cut around the scan, at `levels` resolutions (coarse first) by max-pooling.
+
+    Pooling keeps an occupied cell occupied at the coarse level, so the wide
+    basin still points at the walls; a particle keeps only its fine map.
+    """
+    reach = float(np.max(np.hypot(points[:, 0], points[:, 1]))) + 1.0 if points.size else 1.0
+    fine = ProbabilityMap.of(grid.patch(around.x_m - reach, around.y_m - reach,
+                                        around.x_m + reach, around.y_m + reach))
+    out = [fine]
+    for _ in range(levels - 1):
+        out.append(_pool(out[-1]))
+    return tuple(reversed(out))
+
+
+def _pool(pmap: ProbabilityMap) -> ProbabilityMap:
+    v = pmap.values
+    rows, cols = (v.shape[0] // 2) * 2, (v.shape[1] // 2) * 2
+    pooled = v[:rows, :cols].reshape(rows // 2, 2, cols // 2, 2).max(axis=(1, 3))
+    return ProbabilityMap(pooled, 2 * pmap.resolution_m, pmap.origin_x_m, pmap.origin_y_m)
+
+
+def best_grid(state: RbpfState) -> GridMap | None:
+    return state.particles[state.best_index()].grid.to_grid() if state.particles else None

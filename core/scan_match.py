@@ -1,0 +1,238 @@
+"""Gauss-Newton scan-to-map matching on an interpolated occupancy map (seed 001 Eq. 12-15).
+
+Following Kohlbrecher et al. 2011 (Hector SLAM), the map value M(P) is the
+occupancy probability interpolated bilinearly between the four nearest cell
+centres, so it has a gradient everywhere. A scan's endpoints S_i(xi), moved
+by the pose xi = (x, y, yaw), should land on occupied cells: the matcher
+minimises sum_i (1 - M(S_i(xi)))^2 with Gauss-Newton steps
+
+    dxi = H^-1 sum_i [grad M(S_i) dS_i/dxi]^T [1 - M(S_i)],
+    H   = sum_i [grad M(S_i) dS_i/dxi]^T [grad M(S_i) dS_i/dxi],
+
+on each level of a multi-resolution map, coarse to fine, so the coarse
+level's wider basin brings the fine level close enough to converge.
+
+Beyond the seed: an optional Gaussian prior on the pose (the odometry
+prediction, or a particle's sample) is added to the normal equations. Where
+the scan constrains the pose well it changes nothing; where it does not (a
+long corridor seen through 57 degrees, where H has a near-zero eigenvalue
+along the corridor) it keeps the pose where the wheels put it instead of
+letting it slide. `degeneracy` reports how close H is to that case.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Sequence
+from dataclasses import dataclass
+
+import numpy as np
+from numpy.typing import NDArray
+
+from core.grid import GridMap
+from core.records import Pose2D, Scan, wrap_angle
+
+FloatArray = NDArray[np.float64]
+
+
+@dataclass(frozen=True, slots=True)
+class ProbabilityMap:
+    """Occupancy probabilities of a grid, ready for interpolation (computed once per map change)."""
+
+    values: NDArray[np.float64]  # (rows, cols), rows along y
+    resolution_m: float
+    origin_x_m: float
+    origin_y_m: float
+
+    @staticmethod
+    def of(grid: GridMap) -> ProbabilityMap:
+        return ProbabilityMap(np.asarray(grid.probability(), dtype=np.float64), grid.resolution_m,
+                              grid.origin_x_m, grid.origin_y_m)
+
+
+@dataclass(frozen=True, slots=True)
+class PosePrior:
+    """A Gaussian belief about the pose before matching: mean and information (inverse covariance)."""
+
+    mean: Pose2D
+    information: FloatArray  # 3x3
+
+
+@dataclass(frozen=True, slots=True)
+class MatchOptions:
+    iterations: int = 10  # Gauss-Newton steps per level at most
+    residual_sigma: float = 0.2  # scale of (1 - M): weighs the scan against the prior
+    min_points: int = 10
+    converged_step: float = 1e-4  # stop a level when the step is below this (m and rad)
+
+
+@dataclass(frozen=True, slots=True)
+class MatchResult:
+    pose: Pose2D
+    information: FloatArray  # 3x3: scan term H / sigma^2 (+ prior) at the finest level
+    scan_information: FloatArray  # 3x3: the scan term alone
+    score: float  # mean interpolated map value at the endpoints, 0..1
+    cost: float  # final objective (scan + prior), for likelihoods
+    iterations: int
+    points: int
+    degeneracy: float  # 0 = a well-constrained match, 1 = the scan fixes no translation along some direction
+    matched: bool  # False when there were too few points or no map: the pose is the initial guess
+
+
+def scan_points(scan: Scan, max_range_m: float = math.inf) -> FloatArray:
+    """The endpoints of a scan's finite returns in the robot frame, (N, 2)."""
+    r = np.asarray(scan.ranges_m, dtype=np.float64)
+    a = np.asarray(scan.angles_rad, dtype=np.float64)
+    ok = np.isfinite(r) & (r > 0) & (r <= max_range_m)
+    return np.column_stack((r[ok] * np.cos(a[ok]), r[ok] * np.sin(a[ok])))
+
+
+def transform(points: FloatArray, pose: FloatArray) -> FloatArray:
+    c, s = math.cos(pose[2]), math.sin(pose[2])
+    return np.column_stack((pose[0] + c * points[:, 0] - s * points[:, 1],
+                            pose[1] + s * points[:, 0] + c * points[:, 1]))
+
+
+def interpolate(pmap: ProbabilityMap, xy: FloatArray) -> tuple[FloatArray, FloatArray]:
+    """M at world points and its gradient dM/d(x, y), bilinear between cell centres.
+
+    Points outside the map (or within half a cell of its edge) read 0.5
+    (unknown) with zero gradient, so they neither pull nor push.
+    """
+    values = pmap.values
+    rows, cols = values.shape
+    u = (xy[:, 0] - pmap.origin_x_m) / pmap.resolution_m - 0.5  # continuous column, cell centres at integers
+    v = (xy[:, 1] - pmap.origin_y_m) / pmap.resolution_m - 0.5
+    c0 = np.floor(u).astype(np.int64)
+    r0 = np.floor(v).astype(np.int64)
+    inside = (c0 >= 0) & (c0 < cols - 1) & (r0 >= 0) & (r0 < rows - 1)
+    c0, r0 = np.where(inside, c0, 0), np.where(inside, r0, 0)
+    du, dv = u - c0, v - r0
+    m00, m01 = values[r0, c0], values[r0, c0 + 1]
+    m10, m11 = values[r0 + 1, c0], values[r0 + 1, c0 + 1]
+    m = dv * (du * m11 + (1 - du) * m10) + (1 - dv) * (du * m01 + (1 - du) * m00)
+    dm_du = dv * (m11 - m10) + (1 - dv) * (m01 - m00)
+    dm_dv = du * (m11 - m01) + (1 - du) * (m10 - m00)
+    grad = np.column_stack((dm_du, dm_dv)) / pmap.resolution_m
+    m = np.where(inside, m, 0.5)
+    grad[~inside] = 0.0
+    return m, grad
+
+
+def point_jacobian(points: FloatArray, yaw_rad: float) -> FloatArray:
+    """dS_i/dxi for each point: (N, 2, 3)."""
+    c, s = math.cos(yaw_rad), math.sin(yaw_rad)
+    n = points.shape[0]
+    jac = np.zeros((n, 2, 3))
+    jac[:, 0, 0] = 1.0
+    jac[:, 1, 1] = 1.0
+    jac[:, 0, 2] = -s * points[:, 0] - c * points[:, 1]
+    jac[:, 1, 2] = c * points[:, 0] - s * points[:, 1]
+    return jac
+
+
+def residuals_and_jacobian(pmap: ProbabilityMap, points: FloatArray,
+                           pose: FloatArray) -> tuple[FloatArray, FloatArray]:
+    """r_i = 1 - M(S_i(xi)) and dr_i/dxi, (N,) and (N, 3)."""
+    m, grad = interpolate(pmap, transform(points, pose))
+    jac = -np.einsum("nk,nkj->nj", grad, point_jacobian(points, float(pose[2])))
+    return 1.0 - m, jac
+
+
+def match(levels: Sequence[ProbabilityMap], points: FloatArray, guess: Pose2D, options: MatchOptions,
+          prior: PosePrior | None = None) -> MatchResult:
+    """The pose that lays the scan's endpoints on the map, coarse level first."""
+    xi = np.array([guess.x_m, guess.y_m, guess.yaw_rad])
+    if points.shape[0] < options.min_points or not levels:
+        return _unmatched(guess, points.shape[0], prior)
+    total_iterations = 0
+    for pmap in levels:
+        xi, used = _refine(pmap, points, xi, options, prior)
+        total_iterations += used
+    r, jac = residuals_and_jacobian(levels[-1], points, xi)
+    w = 1.0 / options.residual_sigma**2
+    scan_info = w * jac.T @ jac
+    info = scan_info + (prior.information if prior is not None else 0.0)
+    cost = w * float(r @ r) + _prior_cost(xi, prior)
+    return MatchResult(Pose2D(float(xi[0]), float(xi[1]), float(xi[2])), info, scan_info,
+                       float(np.mean(1.0 - r)), cost, total_iterations, points.shape[0],
+                       degeneracy(scan_info), True)
+
+
+def _refine(pmap: ProbabilityMap, points: FloatArray, xi: FloatArray, options: MatchOptions,
+            prior: PosePrior | None) -> tuple[FloatArray, int]:
+    """Gauss-Newton steps on one level, damped Levenberg-Marquardt style.
+
+    Plain Gauss-Newton assumes small residuals; a young map's occupied cells
+    read 0.7, not 1, and the undamped step then overshoots a cell and walks
+    off. A step that raises the cost is refused and the damping raised.
+    """
+    cost = _cost(pmap, points, xi, options, prior)
+    damping = 1e-3
+    used = 0
+    while used < options.iterations:
+        used += 1
+        hessian, gradient = _normal_equations(pmap, points, xi, options, prior)
+        step = -np.linalg.solve(hessian + damping * np.diag(np.diag(hessian)), gradient)
+        trial = xi + step
+        trial[2] = wrap_angle(float(trial[2]))
+        trial_cost = _cost(pmap, points, trial, options, prior)
+        if trial_cost <= cost:
+            xi, cost = trial, trial_cost
+            damping = max(damping / 3.0, 1e-7)
+            if np.all(np.abs(step) < options.converged_step):
+                break
+        else:
+            damping *= 8.0
+            if damping > 1e4:
+                break
+    return xi, used
+
+
+def _cost(pmap: ProbabilityMap, points: FloatArray, xi: FloatArray, options: MatchOptions,
+          prior: PosePrior | None) -> float:
+    m, _ = interpolate(pmap, transform(points, xi))
+    r = 1.0 - m
+    return float(r @ r) / options.residual_sigma**2 + _prior_cost(xi, prior)
+
+
+def _normal_equations(pmap: ProbabilityMap, points: FloatArray, xi: FloatArray, options: MatchOptions,
+                      prior: PosePrior | None) -> tuple[FloatArray, FloatArray]:
+    r, jac = residuals_and_jacobian(pmap, points, xi)
+    w = 1.0 / options.residual_sigma**2
+    hessian = w * jac.T @ jac
+    gradient = w * jac.T @ r
+    if prior is not None:
+        hessian = hessian + prior.information
+        gradient = gradient + prior.information @ _prior_delta(xi, prior)
+    hessian = hessian + 1e-9 * np.eye(3)  # a map with no gradient yet (empty) must not make H singular
+    return hessian, gradient
+
+
+def _prior_delta(xi: FloatArray, prior: PosePrior) -> FloatArray:
+    mean = prior.mean
+    return np.array([xi[0] - mean.x_m, xi[1] - mean.y_m, wrap_angle(float(xi[2]) - mean.yaw_rad)])
+
+
+def _prior_cost(xi: FloatArray, prior: PosePrior | None) -> float:
+    if prior is None:
+        return 0.0
+    d = _prior_delta(xi, prior)
+    return float(d @ prior.information @ d)
+
+
+def _unmatched(guess: Pose2D, points: int, prior: PosePrior | None) -> MatchResult:
+    info = prior.information if prior is not None else np.zeros((3, 3))
+    return MatchResult(guess, info, np.zeros((3, 3)), 0.0, 0.0, 0, points, 1.0, False)
+
+
+def degeneracy(scan_information: FloatArray) -> float:
+    """1 - (smallest / largest eigenvalue) of the translational information.
+
+    A corridor seen end-on constrains the pose across it but not along it:
+    the ratio drops towards 0 and this measure rises towards 1.
+    """
+    eig = np.linalg.eigvalsh(scan_information[:2, :2])
+    if eig[-1] <= 1e-12:
+        return 1.0
+    return float(1.0 - max(eig[0], 0.0) / eig[-1])

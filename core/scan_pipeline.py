@@ -1,0 +1,136 @@
+"""The scan-matching backends (hector, rbpf) behind the same step as the EKF.
+
+From a depth frame: people blanked as for the EKF, the band pseudo-scan of
+seed 001 (Eq. 7-9), then one backend step. From a laser log the backends
+are fed `ScanInput`s directly (`backend_step`). Either way the result is a
+pose, a covariance, a grid and a `BackendView` for the window.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import replace
+from typing import TYPE_CHECKING
+
+import numpy as np
+from numpy.typing import NDArray
+
+from core import hector, rbpf
+from core.backend_view import BackendView
+from core.depth import band_scan, blank, slice_row
+from core.grid import GridMap
+from core.params import SlamParams
+from core.records import Pose2D, frozen_array
+
+if TYPE_CHECKING:
+    from core.pipeline import SlamState, StepInputs, StepResult
+
+BackendState = hector.HectorState | rbpf.RbpfState
+SCAN_BACKENDS = ("hector", "rbpf")
+
+
+def initial_backend(params: SlamParams) -> BackendState:
+    name = params.frontend.backend
+    if name == "hector":
+        return hector.initial_state(params.hector, params.grid)
+    if name == "rbpf":
+        return rbpf.RbpfState()
+    raise ValueError(f"frontend.backend: {name!r} is not a scan-matching backend ({', '.join(SCAN_BACKENDS)})")
+
+
+def backend_step(state: BackendState | None, inputs: hector.ScanInput, params: SlamParams) -> BackendState:
+    """One scan into the backend the parameters name (a state of another backend starts afresh)."""
+    name = params.frontend.backend
+    if name == "hector":
+        current = state if isinstance(state, hector.HectorState) else initial_backend(params)
+        return hector.step(current, inputs, params.hector, params.grid)  # type: ignore[arg-type]
+    current_pf = state if isinstance(state, rbpf.RbpfState) else rbpf.RbpfState()
+    return rbpf.step(current_pf, inputs, params.rbpf, params.hector, params.grid)
+
+
+def backend_pose(state: BackendState) -> Pose2D:
+    return state.pose if isinstance(state, hector.HectorState) else state.best_pose()
+
+
+def map_version(state: BackendState) -> int:
+    """Changes whenever the backend's map does, so the grid is rebuilt for drawing only then."""
+    return state.map_updates if isinstance(state, hector.HectorState) else state.updates
+
+
+def backend_grid(state: BackendState) -> GridMap | None:
+    return state.finest() if isinstance(state, hector.HectorState) else rbpf.best_grid(state)
+
+
+def backend_covariance(state: BackendState) -> NDArray[np.float64]:
+    """Hector: the inverse of the last match's information; rbpf: the particles' weighted spread."""
+    if isinstance(state, hector.HectorState):
+        match = state.last_match
+        if match is None or not match.matched:
+            return np.diag([1e-2, 1e-2, 1e-3])
+        return np.asarray(np.linalg.inv(match.information + 1e-9 * np.eye(3)))
+    if not state.particles:
+        return np.diag([1e-6, 1e-6, 1e-6])
+    poses = state.poses()
+    w = rbpf.normalised_weights([p.log_weight for p in state.particles])
+    mean = w @ poses
+    d = poses - mean
+    d[:, 2] = (d[:, 2] + math.pi) % (2 * math.pi) - math.pi
+    return np.asarray((d * w[:, None]).T @ d + 1e-6 * np.eye(3))
+
+
+def backend_view(state: BackendState, params: SlamParams, with_path: bool = True) -> BackendView:
+    match = state.last_match
+    score = match.score if match is not None else math.nan
+    degeneracy = match.degeneracy if match is not None else 1.0
+    matched = match.matched if match is not None else False
+    degenerate = matched and degeneracy > params.hector.degenerate_above
+    if isinstance(state, hector.HectorState):
+        return BackendView("hector", score, degeneracy, degenerate, matched, state.map_updates)
+    weights = rbpf.normalised_weights([p.log_weight for p in state.particles]) if state.particles else None
+    path = None
+    if with_path and state.particles:
+        nodes = rbpf.path_of(state.particles[state.best_index()].path)
+        path = frozen_array(np.array([(p.x_m, p.y_m, p.yaw_rad) for _, p in nodes]).reshape(-1, 3))
+    return BackendView("rbpf", score, degeneracy, degenerate, matched, state.updates,
+                       frozen_array(state.poses()), None if weights is None else frozen_array(weights),
+                       path, state.neff)
+
+
+def scan_step(state: SlamState, inputs: StepInputs, params: SlamParams) -> tuple[SlamState, StepResult]:
+    """A depth frame through a scan-matching backend: blank, pseudo-scan, match, map."""
+    from core.pipeline import EMPTY_SPIKES, StepResult, _Clock, _find_people
+
+    clock = _Clock()
+    odom = inputs.odom
+    odom_pose = state.odom_pose.compose(odom.as_pose())
+    previous = state.scan_backend
+    frame, people_model, people_method, people_found = _find_people(state, inputs, _pose_array(previous), params)
+    blanked = blank(frame)
+    sliced = slice_row(blanked, inputs.intrinsics, params.depth)
+    scan = band_scan(blanked, inputs.intrinsics, params.depth, params.spikes.min_range_m, params.spikes.max_range_m)
+    clock.lap("band_ms")
+    mount = Pose2D(params.laser.kinect_mount_x_m, params.laser.kinect_mount_y_m, params.laser.kinect_mount_yaw_rad)
+    backend = backend_step(previous, hector.ScanInput(scan, odom, mount), params)
+    clock.lap(f"{params.frontend.backend}_ms")
+    grid = state.grid
+    if previous is None or type(previous) is not type(backend) or map_version(previous) != map_version(backend):
+        grid = backend_grid(backend)
+    clock.lap("grid_update_ms")
+    pose = backend_pose(backend)
+    grown = replace(state, scan_backend=backend, grid=grid, people=people_model, odom_pose=odom_pose,
+                    frame_index=state.frame_index + 1,
+                    travel_m=state.travel_m + math.hypot(odom.dx_m, odom.dy_m),
+                    turn_deg=state.turn_deg + abs(math.degrees(odom.dyaw_rad)))
+    result = StepResult(
+        stamp_s=inputs.frame.stamp_s, frame_index=state.frame_index, blanked=blanked, slice=sliced,
+        spikes=EMPTY_SPIKES, observations=(),
+        pose=pose, pose_cov=frozen_array(backend_covariance(backend)), odom_pose=odom_pose, landmarks=(),
+        nis=math.nan, nis_dof=0, timings_ms=clock.laps, scan=scan, grid=grid, people_method=people_method,
+        people=people_found, backend=backend_view(backend, params),
+    )
+    return grown, result
+
+
+def _pose_array(state: BackendState | None) -> NDArray[np.float64]:
+    p = backend_pose(state) if state is not None else Pose2D(0.0, 0.0, 0.0)
+    return np.array([p.x_m, p.y_m, p.yaw_rad])
