@@ -86,7 +86,7 @@ def heatmap(tasks: Sequence[Task], results: Mapping[str, TaskResult], metric: st
     means = np.where(counts > 0, sums / np.maximum(counts, 1), np.nan)
     best = best_setting(tasks, results, metric, goal)
     best_cell = _cell(next(t for t in tasks if t.overrides == best[0]), rows, cols) if best else None
-    return _draw_heatmap(means, rows, cols, f"{metric} ({goal}; mean of the runs in a cell)", best_cell)
+    return _draw_heatmap(means, rows, cols, f"{metric}, {goal} is best (cell: mean of its runs)", best_cell)
 
 
 def _draw_heatmap(means: np.ndarray, rows: Bins, cols: Bins, title: str,
@@ -96,12 +96,13 @@ def _draw_heatmap(means: np.ndarray, rows: Bins, cols: Bins, title: str,
     left = PAD + max(raster.text_width(rows.name), max(raster.text_width(s) for s in rows.labels)) + 8
     top = PAD + 3 * LINE
     grid_w, grid_h = cell_w * len(cols.labels), cell_h * len(rows.labels)
-    width = max(left + grid_w + 70, PAD * 2 + raster.text_width(title))
+    finite = means[np.isfinite(means)]
+    lo, hi = (float(finite.min()), float(finite.max())) if finite.size else (0.0, 1.0)
+    bar_w = 26 + max(raster.text_width(fmt(lo)), raster.text_width(fmt(hi)))
+    width = max(left + grid_w + bar_w + PAD, PAD * 2 + raster.text_width(title))
     image = raster.canvas(top + grid_h + 2 * LINE + PAD + 4, width)
     raster.draw_text(image, PAD, PAD, title)
     raster.draw_text(image, PAD, PAD + 2 * LINE, rows.name)
-    finite = means[np.isfinite(means)]
-    lo, hi = (float(finite.min()), float(finite.max())) if finite.size else (0.0, 1.0)
     for r, label in enumerate(rows.labels):
         y = top + r * cell_h
         raster.draw_text(image, left - 6 - raster.text_width(label), y + cell_h // 2 - 3, label)

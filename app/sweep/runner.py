@@ -67,7 +67,8 @@ class LocalPool:
         return set(done), set(rest)
 
     def close(self, cancel: bool) -> None:
-        self._executor.shutdown(wait=True, cancel_futures=cancel)
+        # Stopped: drop the queue and return at once; the runs under way end in their processes, unrecorded.
+        self._executor.shutdown(wait=not cancel, cancel_futures=cancel)
 
 
 class DaskPool:

@@ -7,6 +7,8 @@ from typing import TYPE_CHECKING
 from PySide6.QtGui import QAction, QKeySequence
 from PySide6.QtWidgets import QToolBar, QToolButton
 
+from app.window.sweep_dialog import open_sweep_dialog
+
 if TYPE_CHECKING:
     from app.window.main_window import MainWindow
 
@@ -75,6 +77,9 @@ def build_menus(window: MainWindow) -> dict[str, QAction]:
     acts["pause"] = _action(window, "&Pause simulation", window.set_paused, "Ctrl+Space", checkable=True)
     for key in ("stop", "estop", "release", "autopilot", "pause"):
         robot_menu.addAction(acts[key])
+    tools_menu = bar.addMenu("&Tools")
+    acts["sweep"] = _action(window, "&Sweep…", lambda: open_sweep_dialog(window), "Ctrl+Shift+W")
+    tools_menu.addAction(acts["sweep"])
     help_menu = bar.addMenu("&Help")
     acts["about"] = _action(window, "&About SlamDesk", window.show_about,
                             QKeySequence.StandardKey.HelpContents)
