@@ -30,8 +30,8 @@ from pathlib import Path
 from typing import Any
 
 from app.sweep import thumbs
-from app.sweep.spec import FileInput, Input, SimInput, SweepSpec
 from app.sweep.space import Setting
+from app.sweep.spec import FileInput, Input, SimInput, SweepSpec
 
 COMMAND_MODULES = {"sim": "app.commands.sim", "session": "app.commands.replay", "log": "app.commands.log"}
 RUNS_DIR = "runs"
