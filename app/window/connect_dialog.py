@@ -1,4 +1,10 @@
-"""Choosing a source: the simulated lab, or a Create on a serial port with a Kinect backend."""
+"""Choosing a source: the simulated lab, or a Create on a serial port with a Kinect backend and a laser.
+
+The laser (Hokuyo URG over SCIP 2.0, or RPLIDAR A1; `drivers/laser`) is chosen
+with its own serial port. The choice is returned with the rest; the hardware
+source does not open the laser yet (the merged scan runs from sessions and
+the simulator), so the dialog says so.
+"""
 
 from __future__ import annotations
 
@@ -16,10 +22,13 @@ from PySide6.QtWidgets import (
     QWidget,
 )
 
-from drivers.create.ports import available_ports
+from drivers.create.ports import PortInfo, available_ports
 from drivers.kinect.factory import BACKEND_LABELS, HARDWARE_BACKENDS
 from drivers.sim.world import available_worlds
 
+LASER_MODELS = {"none": "No laser", "urg": "Hokuyo URG (SCIP 2.0)", "rplidar": "Slamtec RPLIDAR A1"}
+LASER_NOTE = ("The laser choice is kept with the connection, but this version does not open the laser on "
+              "hardware yet: the merged Kinect + laser scan runs on sessions and in the simulator.")
 HARDWARE_UNAVAILABLE = "That source is not available. Use the simulated lab, or see the README for the hardware."
 
 
@@ -31,6 +40,8 @@ class ConnectChoice:
     port: str = ""  # a serial port name or pyserial URL, for hardware
     model: str = "create2"
     kinect: str = "freenect"
+    laser: str = "none"  # "none", "urg" or "rplidar" (LASER_MODELS)
+    laser_port: str = ""
 
 
 class ConnectDialog(QDialog):
@@ -49,11 +60,15 @@ class ConnectDialog(QDialog):
         form = QFormLayout()
         form.addRow("World", self.world)
         form.addRow("Noise seed", self.seed)
-        self.port = QComboBox()
-        self.port.setEditable(True)  # COM3, /dev/ttyUSB0 or any pyserial URL such as socket://host:port
-        for info in available_ports():
-            self.port.addItem(f"{info.device}  {info.description}", info.device)
-        self.port.setEditText(last.port or self.port.currentData() or "")
+        ports = available_ports()
+        self.port = port_combo(ports, last.port)
+        self.laser = QComboBox()
+        for kind, label in LASER_MODELS.items():
+            self.laser.addItem(label, kind)
+        self.laser.setCurrentIndex(max(0, self.laser.findData(last.laser)))
+        self.laser_port = port_combo(ports, last.laser_port, skip=last.port)
+        self.laser.currentIndexChanged.connect(lambda _: self.laser_port.setEnabled(self.laser_model != "none"))
+        self.laser_port.setEnabled(self.laser_model != "none")
         self.model = QComboBox()
         self.model.addItems(["create2", "create1"])
         self.model.setCurrentText(last.model)
@@ -65,6 +80,8 @@ class ConnectDialog(QDialog):
         hardware_form.addRow("Serial port", self.port)
         hardware_form.addRow("Create model", self.model)
         hardware_form.addRow("Kinect", self.kinect)
+        hardware_form.addRow("Laser", self.laser)
+        hardware_form.addRow("Laser port", self.laser_port)
         ok_cancel = QDialogButtonBox.StandardButton.Ok | QDialogButtonBox.StandardButton.Cancel
         buttons = QDialogButtonBox(ok_cancel)
         buttons.accepted.connect(self.accept)
@@ -74,14 +91,38 @@ class ConnectDialog(QDialog):
         layout.addLayout(form)
         layout.addWidget(self.hardware)
         layout.addLayout(hardware_form)
-        note = QLabel("The Kinect backends are untested on hardware; a missing library says what to install.")
+        note = QLabel("The Kinect backends are untested on hardware; a missing library says what to install. "
+                      + LASER_NOTE)
         note.setWordWrap(True)
         layout.addWidget(note)
         layout.addWidget(buttons)
 
+    @property
+    def laser_model(self) -> str:
+        return str(self.laser.currentData())
+
     def choice(self) -> ConnectChoice:
         kind = "hardware" if self.hardware.isChecked() else "sim"
-        port = self.port.currentData() if self.port.currentText().startswith(str(self.port.currentData())) else None
-        return ConnectChoice(kind, self.world.currentText() or "lab", self.seed.value(),
-                             str(port or self.port.currentText().strip()), self.model.currentText(),
-                             str(self.kinect.currentData()))
+        laser_port = chosen_port(self.laser_port) if self.laser_model != "none" else ""
+        return ConnectChoice(kind, self.world.currentText() or "lab", self.seed.value(), chosen_port(self.port),
+                             self.model.currentText(), str(self.kinect.currentData()), self.laser_model, laser_port)
+
+
+def port_combo(ports: list[PortInfo], last: str, skip: str = "") -> QComboBox:
+    """An editable list of serial ports: COM3, /dev/ttyUSB0 or any pyserial URL such as socket://host:port."""
+    combo = QComboBox()
+    combo.setEditable(True)
+    for info in ports:
+        combo.addItem(f"{info.device}  {info.description}", info.device)
+    default = next((p.device for p in ports if p.device != skip), "")  # not the Create's port, if another exists
+    combo.setEditText(last or default)
+    return combo
+
+
+def chosen_port(combo: QComboBox) -> str:
+    """The device of a listed port (its text carries the description too), or what the operator typed."""
+    data = combo.currentData()
+    text = combo.currentText().strip()
+    if data is not None and text.startswith(str(data)):
+        return str(data)
+    return text

@@ -17,6 +17,7 @@ from PySide6.QtWidgets import QApplication, QDockWidget, QMainWindow, QPlainText
 
 from app.window import dialogs
 from app.window.actions import build_menus, build_toolbar
+from app.window.backend_features import GRAPH_FILE, BackendFeatures
 from app.window.banner import Banner
 from app.window.connect_dialog import ConnectChoice
 from app.window.depth_view import DepthView
@@ -79,6 +80,7 @@ class MainWindow(QMainWindow):
         self.actions_by_name = build_menus(self)
         self.estop_button = build_toolbar(self)
         self._wire()
+        self.backend_features = BackendFeatures(self)  # backend choice, loop closures, g2o export
         self.redrawer = Redrawer(self.model, {"depth": self._draw_depth, "slice": self._draw_slice,
                                               "map": self._draw_map}, self)
         self.redrawer.redrawn.connect(self.redrawn)
@@ -271,12 +273,13 @@ class MainWindow(QMainWindow):
         update = self.model.latest
         if update is not None and not self.docks["slice"].isHidden():
             r = update.result
-            self.slice_plot.draw(r.slice, r.spikes, r.lines, r.scan)
+            self.slice_plot.draw(r.slice, r.spikes, r.lines, r.scan, getattr(r, "scan_source", None))
 
     def _draw_map(self) -> None:
         update = self.model.latest
         if update is not None:
             self.map.draw(self.model)
+            self.backend_features.draw(update)
             self.status.show_update(update, self.gui_fps())
 
     # --- robot ---------------------------------------------------------------------
@@ -339,6 +342,8 @@ class MainWindow(QMainWindow):
         started = export_session(self.model, self.map, folder, done, self.status.set_warning)
         if not started:
             self.status.set_warning("nothing to export yet")
+        elif self.params.params.frontend.backend == "graph":
+            self.backend_features.export_graph_to(folder / GRAPH_FILE)  # the pose graph too, as g2o
         return started
 
     def show_about(self) -> None:

@@ -10,10 +10,13 @@ from __future__ import annotations
 import numpy as np
 import pyqtgraph as pg
 from PySide6.QtCore import Qt, Signal
+from PySide6.QtGui import QResizeEvent
 from PySide6.QtWidgets import QCheckBox, QHBoxLayout, QLabel, QPushButton, QSlider, QVBoxLayout, QWidget
 
 from app.window import geometry
+from app.window.backend_layers import GraphLayer, ParticleLayer
 from app.window.grid_layer import GridLayer
+from app.window.match_quality import QualityLabel
 from app.window.model import SessionModel
 from app.window.plot_style import add_legend, cache_axes
 from app.window.records import FrameUpdate
@@ -25,8 +28,12 @@ LINE_RGB = (0, 215, 200)  # line landmarks: teal, apart from the red spikes and 
 GRID_OPACITY_PERCENT = 80
 
 
+PICK_PIXELS = 10  # a click this close to a loop closure selects it
+
+
 class MapView(QWidget):
     follow_changed = Signal(bool)
+    closure_clicked = Signal(int)  # the edge index of the loop closure clicked near
 
     def __init__(self, parent: QWidget | None = None) -> None:
         super().__init__(parent)
@@ -36,9 +43,15 @@ class MapView(QWidget):
         item.showGrid(x=True, y=True, alpha=0.2)
         item.setLabel("bottom", "x (m, start frame)")
         item.setLabel("left", "y (m)")
-        add_legend(item, (8, 8), columns=2)  # 15 entries: one column covered a third of the room
+        self.legend = add_legend(item, (8, 8), columns=2)  # 15 entries: one column covered a third of the room
         cache_axes(item)
         self._make_layers(item)
+        self.particle_layer = ParticleLayer(item)
+        self.graph_layer = GraphLayer(item)
+        self.quality = QualityLabel(self.plot)  # floats over the map's top-right corner: no layout space taken
+        self._quality_text = ""
+        self._legend_backend = "ekf"
+        self.plot.scene().sigMouseClicked.connect(self._clicked)
         self.follow = QCheckBox("Follow robot")
         self.show_truth = QCheckBox("Ground truth")
         self.show_truth.setChecked(True)
@@ -53,6 +66,7 @@ class MapView(QWidget):
         self.grid_opacity.setRange(0, 100)
         self.grid_opacity.setValue(GRID_OPACITY_PERCENT)
         self.grid_opacity.setMaximumWidth(120)
+        self.grid_opacity.setMinimumWidth(60)
         self.grid_opacity.setFocusPolicy(Qt.FocusPolicy.NoFocus)  # arrow keys stay with teleop
         self.grid_opacity.setToolTip("Occupancy grid opacity")
         self.grid_opacity.valueChanged.connect(lambda percent: self.grid.set_opacity(percent / 100.0))
@@ -127,6 +141,8 @@ class MapView(QWidget):
         self._drawn_lines = ()
         for layer in (self.line_segments, self.line_bands):
             layer.setData([], [])
+        self.particle_layer.clear()
+        self.graph_layer.clear()
 
     def set_outline(self, outline_xy: np.ndarray | None) -> None:
         if outline_xy is None:
@@ -154,6 +170,7 @@ class MapView(QWidget):
         self._draw_landmarks(update)
         self._draw_lines(update)
         self._draw_robot(update)
+        self._draw_backend(update)
         if self.follow.isChecked():
             self._centre_on(update.result.pose.x_m, update.result.pose.y_m)
 
@@ -187,6 +204,60 @@ class MapView(QWidget):
         self.robot_ellipse.setData(*geometry.join([] if outline is None else [outline]), connect="finite")
         if update.truth is not None:
             self.truth_robot.setData(*geometry.robot_marker(update.truth, 0.2), connect="finite")
+
+    def _draw_backend(self, update: FrameUpdate) -> None:
+        view = update.result.backend
+        self.particle_layer.draw(view)
+        self.graph_layer.draw(view)
+        self.quality.show_view(view)
+        if self.quality.isVisible() and self.quality.text() != self._quality_text:
+            self._quality_text = self.quality.text()
+            self._place_quality()
+        self._show_legend_for("ekf" if view is None else view.backend)
+
+    def _show_legend_for(self, backend: str) -> None:
+        """Legend entries for what this backend draws (changed only when the backend does)."""
+        if backend == self._legend_backend:
+            return
+        for _, name in self._legend_entries(self._legend_backend):
+            self.legend.removeItem(name)
+        for layer, name in self._legend_entries(backend):
+            self.legend.addItem(layer, name)
+        self._legend_backend = backend
+
+    def _legend_entries(self, backend: str) -> list[tuple[object, str]]:
+        if backend == "ekf":
+            return [(self.gates, "association radius"), (self.rings, "re-detections"),
+                    (self.lm_ellipses, "2σ ellipses"), (self.line_bands, "line ±2σ"),
+                    (self.line_segments, "line landmarks"), (self.landmarks, "landmarks"),
+                    (self.observations, "observations")]
+        if backend == "rbpf":
+            return [(self.particle_layer.particles, "particles (size: weight)"),
+                    (self.particle_layer.best_path, "best particle's path")]
+        if backend == "graph":
+            g = self.graph_layer
+            return [(g.nodes, "graph nodes"), (g.odom_edges, "odometry edges"), (g.loop_edges, "loop closures"),
+                    (g.rejected_edges, "rejected closures"), (g.selected_edge, "selected closure")]
+        return []
+
+    def _place_quality(self) -> None:
+        self.quality.adjustSize()
+        self.quality.move(max(0, self.plot.width() - self.quality.width() - 12), 10)
+        self.quality.raise_()
+
+    def resizeEvent(self, event: QResizeEvent) -> None:  # noqa: N802 - Qt override
+        super().resizeEvent(event)
+        self._place_quality()
+
+    def _clicked(self, event: object) -> None:
+        if self.graph_layer.view is None:
+            return
+        view = self.plot.getPlotItem().getViewBox()
+        point = view.mapSceneToView(event.scenePos())  # type: ignore[attr-defined]
+        pixel_w, pixel_h = view.viewPixelSize()
+        index = self.graph_layer.pick(point.x(), point.y(), PICK_PIXELS * max(pixel_w, pixel_h))
+        if index >= 0:
+            self.closure_clicked.emit(index)
 
     def _centre_on(self, x_m: float, y_m: float) -> None:
         view = self.plot.getPlotItem().getViewBox()

@@ -30,7 +30,9 @@ from core.params import SECTIONS, SlamParams, field_specs, load_params, params_t
 log = logging.getLogger(__name__)
 TITLES = {"depth": "Depth, slice and band", "spikes": "Spike landmarks", "association": "Association",
           "ekf": "EKF noise", "lines": "Line landmarks (RANSAC)", "frontend": "Front end",
-          "grid": "Occupancy grid"}
+          "grid": "Occupancy grid", "people": "People", "laser": "Laser and Kinect mounts (merged scan)",
+          "hector": "Hector scan matching", "rbpf": "Particle filter (RBPF, GMapping names)",
+          "graph": "Pose graph"}
 
 
 class ParamPanel(QWidget):

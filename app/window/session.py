@@ -29,6 +29,8 @@ class Session(QObject):
     run_complete = Signal()
     restarted = Signal()
     recording = Signal(object)  # RecordingStatus
+    graph_ready = Signal(str, object)  # (path, PoseGraph) to write as g2o
+    command_failed = Signal(str)
 
     # Outgoing, connected to the worker's slots (queued: the worker lives in another thread).
     _command = Signal(float, float)
@@ -42,6 +44,8 @@ class Session(QObject):
     _speed = Signal(float)
     _step = Signal()
     _seek = Signal(float)
+    _graph_command = Signal(object)
+    _export_graph = Signal(str)
 
     def __init__(self, parent: QObject | None = None) -> None:
         super().__init__(parent)
@@ -79,6 +83,8 @@ class Session(QObject):
             (self._command, worker.set_command), (self._params, worker.set_params),
             (self._estop, worker.set_estop), (self._autopilot, worker.set_autopilot),
             (self._paused, worker.set_paused), (self._stop, worker.stop),
+            (worker.graph_ready, self.graph_ready), (worker.command_failed, self.command_failed),
+            (self._graph_command, worker.apply_graph_command), (self._export_graph, worker.export_graph),
         ]
 
     def close(self, wait_ms: int = 0) -> None:
@@ -138,3 +144,11 @@ class Session(QObject):
 
     def send_seek(self, session_s: float) -> None:
         self._seek.emit(session_s)
+
+    def send_graph_command(self, command: object) -> None:
+        """A pose-graph command (`graph_commands.RejectClosure`): the worker applies it to its state."""
+        self._graph_command.emit(command)
+
+    def request_graph(self, path: str) -> None:
+        """Ask the worker for the pose graph; it answers with `graph_ready(path, graph)`."""
+        self._export_graph.emit(path)

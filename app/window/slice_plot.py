@@ -1,5 +1,8 @@
 """The current slice seen from above in the robot frame: spikes, fitted lines and the band pseudo-scan.
 
+When the result carries a merged Kinect + laser scan (`scan_source` per beam),
+the scan is drawn coloured by the sensor each beam came from instead.
+
 Forward (x) points up and left (y) points left, as the operator sees the depth
 image, so the slice and the image match left for left.
 """
@@ -10,6 +13,7 @@ import math
 
 import numpy as np
 import pyqtgraph as pg
+from numpy.typing import NDArray
 from PySide6.QtWidgets import QCheckBox, QHBoxLayout, QVBoxLayout, QWidget
 
 from app.window import geometry
@@ -17,9 +21,12 @@ from app.window.plot_style import add_legend, cache_axes
 from core.depth import SlicePoints, column_lateral
 from core.lines import Lines
 from core.records import Intrinsics, Pose2D, Scan
+from core.scan_merge import SOURCE_KINECT, SOURCE_LASER
 from core.spikes import Spikes
 
 LINE_RGB = (0, 215, 200)  # the map's line-landmark colour
+KINECT_RGB = (120, 200, 255)
+LASER_RGB = (255, 150, 60)
 JUMP_M = 0.15  # neighbouring pixels farther apart than this are different surfaces
 
 
@@ -42,7 +49,7 @@ class SlicePlot(QWidget):
         item.getViewBox().invertX(True)  # robot y (left) increases to the left of the screen
         item.setLabel("bottom", "y, left (m)")
         item.setLabel("left", "x, forward (m)")
-        add_legend(item, (5, 5))
+        self._legend = add_legend(item, (5, 5))
         cache_axes(item)
         dash = pg.QtCore.Qt.PenStyle.DashLine
         self.fov = pg.PlotCurveItem(pen=pg.mkPen((150, 150, 150), width=1, style=dash), name="field of view")
@@ -57,8 +64,11 @@ class SlicePlot(QWidget):
         self.band = pg.PlotCurveItem(pen=pg.mkPen((210, 210, 210, 110), width=1), connect="finite",
                                      name="band scan")
         self.lines = pg.PlotCurveItem(pen=pg.mkPen(LINE_RGB, width=3), connect="finite", name="fitted lines")
-        for layer in (self.fov, self.robot, self.band, self.points, self.isolated, self.lines, self.rejected,
-                      self.spikes):
+        # The merged scan, one curve per source; the legend gets them when a merged scan first arrives.
+        self.merged_kinect = pg.PlotCurveItem(pen=pg.mkPen(KINECT_RGB, width=2), connect="finite")
+        self.merged_laser = pg.PlotCurveItem(pen=pg.mkPen(LASER_RGB, width=2), connect="finite")
+        for layer in (self.fov, self.robot, self.band, self.merged_kinect, self.merged_laser, self.points,
+                      self.isolated, self.lines, self.rejected, self.spikes):
             item.addItem(layer)
         rx, ry = geometry.robot_marker(Pose2D(0.0, 0.0, 0.0), 0.3)
         self.robot.setData(ry, rx)  # plotted as (y, x): forward is up
@@ -80,6 +90,8 @@ class SlicePlot(QWidget):
         layout.addWidget(self.plot, 1)
         self._fov_for: Intrinsics | None = None
         self._band_for: Scan | None = None
+        self._merged_for: Scan | None = None
+        self._merged_shown = False
 
     def set_field_of_view(self, intrinsics: Intrinsics, range_m: float = 4.5) -> None:
         if intrinsics == self._fov_for:
@@ -92,7 +104,8 @@ class SlicePlot(QWidget):
         self.fov.setData(y, x)
         self._fov_for = intrinsics
 
-    def draw(self, sliced: SlicePoints, found: Spikes, lines: Lines | None = None, scan: Scan | None = None) -> None:
+    def draw(self, sliced: SlicePoints, found: Spikes, lines: Lines | None = None, scan: Scan | None = None,
+             scan_source: NDArray[np.uint8] | None = None) -> None:
         x, y = np.asarray(sliced.x_m), np.asarray(sliced.y_m)
         links = surface_links(x, y)
         self.points.setData(y, x, connect=links)
@@ -103,6 +116,10 @@ class SlicePlot(QWidget):
         self.rejected.setData(x=np.asarray(found.rejected_y_m), y=np.asarray(found.rejected_x_m))
         lx, ly = geometry.robot_segments(lines.features if lines is not None else ())
         self.lines.setData(ly, lx, connect="finite")
+        if scan is not None and scan_source is not None and len(scan_source) == len(scan.ranges_m):
+            self._draw_merged(scan, np.asarray(scan_source))
+            return
+        self._hide_merged()
         self._draw_band(scan)
 
     def _draw_band(self, scan: Scan | None) -> None:
@@ -116,3 +133,33 @@ class SlicePlot(QWidget):
         finite = np.where(np.isfinite(ranges), ranges, np.nan)  # no-return (+inf) beams are gaps, like NaN ones
         x, y = finite * np.cos(angles), finite * np.sin(angles)
         self.band.setData(y, x, connect=surface_links(x, y))
+
+    def _draw_merged(self, scan: Scan, source: NDArray[np.uint8]) -> None:
+        """The merged scan by source: Kinect beams blue, laser beams orange, joined only within a source."""
+        if scan is self._merged_for:
+            return
+        self._merged_for = scan
+        if not self._merged_shown:  # the laser looks all round: show the whole scan, with a legend
+            self._merged_shown = True
+            self.band.setData(x=[], y=[])
+            self._band_for = None
+            self._legend.addItem(self.merged_kinect, "merged: Kinect")
+            self._legend.addItem(self.merged_laser, "merged: laser")
+            self.plot.getPlotItem().setRange(xRange=(-6.0, 6.0), yRange=(-6.0, 6.0))
+        ranges, angles = np.asarray(scan.ranges_m), np.asarray(scan.angles_rad)
+        finite = np.where(np.isfinite(ranges), ranges, np.nan)
+        x, y = finite * np.cos(angles), finite * np.sin(angles)
+        links = surface_links(x, y)
+        for curve, kind in ((self.merged_kinect, SOURCE_KINECT), (self.merged_laser, SOURCE_LASER)):
+            mine = source == kind
+            curve.setData(np.where(mine, y, np.nan), np.where(mine, x, np.nan),
+                          connect=links & mine & np.concatenate([mine[1:], [False]]))
+
+    def _hide_merged(self) -> None:
+        if not self._merged_shown:
+            return
+        self._merged_shown = False
+        self._merged_for = None
+        for curve in (self.merged_kinect, self.merged_laser):
+            curve.setData(x=[], y=[])
+            self._legend.removeItem(curve)

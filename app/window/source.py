@@ -50,14 +50,22 @@ class SimSource:
         self._world = load_world(world_name)
         self._lab = SimLab(self._world, seed)
         self._seed = seed
+        self._origin = self._world.start  # the frame truth and walls are shown in: where SLAM started
+        self._last_truth: Pose2D | None = None
 
     def info(self) -> SourceInfo:
         return SourceInfo(f"simulated {self._world.name} (seed {self._seed})", True,
-                          self._lab.intrinsics, world_outline(self._world), world=self._world.name)
+                          self._lab.intrinsics, world_outline(self._world, self._origin), world=self._world.name)
 
     def tick(self, v_mps: float, omega_radps: float) -> SourceTick:
         tick = self._lab.tick(v_mps, omega_radps)
-        return SourceTick(tick.frame, tick.odom, tick.truth.pose.relative_to(self._world.start), tick.truth)
+        self._last_truth = tick.truth.pose
+        return SourceTick(tick.frame, tick.odom, tick.truth.pose.relative_to(self._origin), tick.truth)
+
+    def restart_frame(self) -> None:
+        """SLAM restarts here (a new backend): show truth and walls relative to the robot's pose now."""
+        if self._last_truth is not None:
+            self._origin = self._last_truth
 
     def stop(self) -> None:
         self._lab.link.drive(0.0, 0.0)

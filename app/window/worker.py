@@ -12,10 +12,18 @@ import logging
 import math
 import time
 from collections.abc import Callable
+from dataclasses import replace
 from pathlib import Path
 
 from PySide6.QtCore import QObject, Qt, QTimer, Signal, Slot
 
+from app.window.graph_commands import (
+    GraphCommandError,
+    RejectClosure,
+    apply_reject,
+    graph_for_export,
+    refreshed_result,
+)
 from app.window.recording import RecordingStatus, RecordingTap
 from app.window.records import FrameUpdate, Link, SourceInfo
 from app.window.source import FrameSource
@@ -38,6 +46,8 @@ class SlamWorker(QObject):
     run_complete = Signal()  # stop_at_s reached, or the end of a replayed session
     restarted = Signal()  # SLAM state was reset (a replay seek): the window forgets what it drew
     recording = Signal(object)  # RecordingStatus
+    graph_ready = Signal(str, object)  # (path, core.pose_graph.PoseGraph): the GUI writes it off this thread
+    command_failed = Signal(str)  # an operator command that could not apply, with the reason
     finished = Signal()
 
     def __init__(self, factory: SourceFactory, params: SlamParams, tick_interval_ms: int = 33,
@@ -64,6 +74,7 @@ class SlamWorker(QObject):
         self._sim_time_s = 0.0
         self._last_tick_wall = 0.0
         self._rate_hz = 0.0
+        self._last_update: FrameUpdate | None = None
 
     # --- slots, all run in the worker thread -------------------------------------------
     @Slot()
@@ -92,7 +103,51 @@ class SlamWorker(QObject):
 
     @Slot(object)
     def set_params(self, params: SlamParams) -> None:
+        switched = params.frontend.backend != self._params.frontend.backend
         self._params = params  # used from the next tick on
+        if switched:
+            self._restart_mapping()
+
+    def _restart_mapping(self) -> None:
+        """A new backend maps afresh from where the robot is: its state cannot be carried across.
+
+        The scan backends start at their own origin, so the map frame restarts at the robot's
+        current pose; a simulated source re-bases its ground truth and walls on that pose.
+        """
+        self._state = SlamState()
+        self._last_update = None
+        rebase = getattr(self._source, "restart_frame", None)
+        if rebase is not None:
+            rebase()
+        log.info("SLAM backend now %s: mapping restarts here", self._params.frontend.backend)
+        self.restarted.emit()
+        if self._source is not None:
+            self._info = self._source.info()
+            self.opened.emit(self._info)
+
+    # --- pose-graph commands (intent from the GUI, applied here) ------------------------
+    @Slot(object)
+    def apply_graph_command(self, command: RejectClosure) -> None:
+        try:
+            self._state = apply_reject(self._state, command, self._params)
+        except GraphCommandError as error:
+            log.warning("%s", error)
+            self.command_failed.emit(str(error))
+            return
+        last = self._last_update
+        if last is not None:  # redraw at once, even paused: the graph was re-optimised
+            result = refreshed_result(self._state, last.result, self._params)
+            self._last_update = replace(last, result=result)
+            self.update_ready.emit(self._last_update)
+
+    @Slot(str)
+    def export_graph(self, path: str) -> None:
+        try:
+            graph = graph_for_export(self._state, self._params)
+        except GraphCommandError as error:
+            self.command_failed.emit(str(error))
+            return
+        self.graph_ready.emit(path, graph)
 
     @Slot(bool)
     def set_estop(self, engaged: bool) -> None:
@@ -155,6 +210,7 @@ class SlamWorker(QObject):
             return
         seekable(session_s)
         self._state = SlamState()  # the map restarts from the frame sought
+        self._last_update = None
         self.restarted.emit()
         if self._source is not None:
             self._info = self._source.info()  # the start frame (and so walls and truth) moved with the seek
@@ -212,6 +268,7 @@ class SlamWorker(QObject):
         self._sim_time_s = float(getattr(source, "position_s", self._sim_time_s + source.frame_dt_s))
         self._measure_rate()
         update = FrameUpdate(result, tick.truth, command, params, self._sim_time_s, self._rate_hz)
+        self._last_update = update
         self.update_ready.emit(update)
         if self._stop_at_s is not None and self._sim_time_s >= self._stop_at_s - 1e-9:
             if self._timer is not None:
