@@ -241,9 +241,17 @@ class MapView(QWidget):
         return []
 
     def _place_quality(self) -> None:
-        self.quality.adjustSize()
-        self.quality.move(max(0, self.plot.width() - self.quality.width() - 12), 10)
-        self.quality.raise_()
+        """Top-right over the map, wrapped onto two lines when the map is too narrow for one."""
+        label = self.quality
+        label.ensurePolished()  # the warning style is bold: measure with it
+        available = max(200, int(0.6 * self.plot.width()))  # the legend keeps the top-left
+        natural = label.fontMetrics().horizontalAdvance(label.text()) + 20
+        width = min(natural, available)
+        label.setWordWrap(natural > available)
+        label.setFixedWidth(width)
+        label.setFixedHeight(label.heightForWidth(width) if natural > available else label.sizeHint().height())
+        label.move(self.plot.width() - width - 12, 10)
+        label.raise_()
 
     def resizeEvent(self, event: QResizeEvent) -> None:  # noqa: N802 - Qt override
         super().resizeEvent(event)
