@@ -109,11 +109,8 @@ class SlamWorker(QObject):
             self._restart_mapping()
 
     def _restart_mapping(self) -> None:
-        """A new backend maps afresh from where the robot is: its state cannot be carried across.
-
-        The scan backends start at their own origin, so the map frame restarts at the robot's
-        current pose; a simulated source re-bases its ground truth and walls on that pose.
-        """
+        """A new backend maps afresh from the robot's pose now (the scan backends start at their own
+        origin); a simulated source re-bases its ground truth and walls on that pose."""
         self._state = SlamState()
         self._last_update = None
         rebase = getattr(self._source, "restart_frame", None)
