@@ -95,7 +95,7 @@ def step(state: HectorState, inputs: ScanInput, params: HectorParams,
     """Match one scan, then update the map if the robot moved enough since the last update."""
     if not state.maps:
         state = initial_state(params, grid_params)
-    points = sensor_points(inputs, params.max_range_m)
+    points = sensor_points(inputs, match_range_m(inputs.scan, params))
     use_odom = params.use_odometry == "on"
     guess = state.pose.compose(inputs.odom.as_pose()) if use_odom else state.pose
     prior = odometry_prior(guess, inputs.odom, params) if use_odom else None
@@ -108,17 +108,42 @@ def step(state: HectorState, inputs: ScanInput, params: HectorParams,
         result = match(window.levels, points, guess, match_options(params), prior)
     pose = result.pose
     state = replace(state, pose=pose, scans=state.scans + 1, last_match=result, window=window)
-    if needs_map_update(state.last_update_pose, pose, params):
+    if needs_map_update(state.last_update_pose, pose, params, field_of_view_rad(inputs.scan)):
         state = update_maps(state, inputs, pose, params, grid_params)
     return state
 
 
-def needs_map_update(last: Pose2D | None, pose: Pose2D, params: HectorParams) -> bool:
+def needs_map_update(last: Pose2D | None, pose: Pose2D, params: HectorParams, fov_rad: float = 2 * math.pi) -> bool:
+    """Hector's thresholds; the angle one is capped at a fraction of the scan's field of view.
+
+    With a 57-degree Kinect view, Hector's 0.9 rad would let the robot turn
+    past everything it has mapped before the next update, leaving the scan
+    nothing to match but odometry; a laser's 180-270 degrees never hits the cap.
+    """
     if last is None:
         return True
     moved = math.hypot(pose.x_m - last.x_m, pose.y_m - last.y_m)
     turned = abs(wrap_angle(pose.yaw_rad - last.yaw_rad))
-    return moved >= params.map_update_distance_m or turned >= params.map_update_angle_rad
+    angle = min(params.map_update_angle_rad, params.map_update_fov_fraction * fov_rad)
+    return moved >= params.map_update_distance_m or turned >= angle
+
+
+def field_of_view_rad(scan: Scan) -> float:
+    a = np.asarray(scan.angles_rad)
+    return float(a.max() - a.min()) if a.size > 1 else 2 * math.pi
+
+
+def match_range_m(scan: Scan, params: HectorParams) -> float:
+    """Returns farther than the map reaches, less a margin, are not matched.
+
+    The map ends where the last update's scan ended. A new scan taken 0.3 m
+    further down a corridor sees its side walls 0.3 m beyond that frontier,
+    and the frontier's gradient pulls those endpoints, and the pose, back:
+    a small bias per scan that adds up along a corridor, where nothing else
+    fixes the position. Matching only what the map already reaches removes it.
+    """
+    reach = min(params.max_range_m, scan.range_max_m)
+    return max(reach - params.match_range_margin_m, 0.5 * reach)
 
 
 def update_maps(state: HectorState, inputs: ScanInput, pose: Pose2D, params: HectorParams,

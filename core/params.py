@@ -130,7 +130,7 @@ class LineParams(Section):
     max_rho_diff_m: float = param(0.3, lo=0.01, hi=2.0, step=0.01, unit="m", label="Line gate distance cap")
 
 
-SLAM_BACKENDS = ("ekf", "hector", "rbpf")
+SLAM_BACKENDS = ("ekf", "hector", "rbpf", "graph")
 
 
 @dataclass(frozen=True, slots=True)
@@ -230,6 +230,9 @@ class HectorParams(Section):
     levels: int = param(3, lo=1, hi=5, step=1, unit="levels", label="Map levels")
     map_update_distance_m: float = param(0.4, lo=0.0, hi=5.0, step=0.05, unit="m", label="Map update distance")
     map_update_angle_rad: float = param(0.9, lo=0.0, hi=3.2, step=0.05, unit="rad", label="Map update angle")
+    map_update_fov_fraction: float = param(0.3, lo=0.05, hi=1.0, step=0.05, unit="",
+                                           label="Map update angle cap (share of the view)")
+    match_range_margin_m: float = param(0.5, lo=0.0, hi=5.0, step=0.1, unit="m", label="Unmatched far margin")
     iterations: int = param(8, lo=1, hi=50, step=1, unit="", label="Iterations per level")
     residual_sigma: float = param(0.2, lo=0.01, hi=1.0, step=0.01, unit="", label="Map residual scale")
     max_range_m: float = param(12.0, lo=0.5, hi=80.0, step=0.5, unit="m", label="Usable range")
@@ -248,6 +251,8 @@ class RbpfParams(Section):
 
     SECTION: ClassVar[str] = "rbpf"
     particles: int = param(30, lo=1, hi=300, step=1, unit="", label="Particles")
+    # before `str` below: after it, `str` names that field in this class body
+    scan_odometry: str = choice("on", options=("on", "off"), label="Scan odometry between updates")
     linearUpdate: float = param(1.0, lo=0.0, hi=5.0, step=0.05, unit="m", label="Linear update")  # noqa: N815
     angularUpdate: float = param(0.5, lo=0.0, hi=3.2, step=0.05, unit="rad", label="Angular update")  # noqa: N815
     map_update_interval: float = param(5.0, lo=0.0, hi=60.0, step=0.5, unit="s", label="Map publish interval")
@@ -262,9 +267,50 @@ class RbpfParams(Section):
     seed: int = param(0, lo=0, hi=2**31 - 1, step=1, unit="", label="Random seed")
 
 
+@dataclass(frozen=True, slots=True)
+class GraphParams(Section):
+    """Pose-graph SLAM (seed 003): keyframes, loop closures verified by scan matching; see core/graph_slam.py."""
+
+    SECTION: ClassVar[str] = "graph"
+    keyframe_distance_m: float = param(0.3, lo=0.02, hi=5.0, step=0.01, unit="m", label="Keyframe distance")
+    keyframe_angle_rad: float = param(0.35, lo=0.02, hi=3.2, step=0.01, unit="rad", label="Keyframe angle")
+    local_map_keyframes: int = param(10, lo=1, hi=1000, step=1, unit="keyframes",
+                                     label="Tracker's local map: newest keyframes")
+    weak_direction_above: float = param(0.85, lo=0.0, hi=1.0, step=0.01, unit="",
+                                        label="Odometry holds the weak direction above degeneracy")
+    edge_information_scale: float = param(0.05, lo=1e-4, hi=1.0, step=1e-3, unit="x match",
+                                          label="Odometry edge information scale")
+    edge_sigma_xy_m: float = param(0.005, lo=0.0, hi=1.0, step=0.001, unit="m", label="Edge noise floor")
+    edge_sigma_yaw_rad: float = param(0.002, lo=0.0, hi=1.0, step=0.001, unit="rad", label="Edge turn noise floor")
+    loop_min_age: int = param(20, lo=1, hi=10000, step=1, unit="keyframes", label="Loop candidates older than")
+    loop_radius_m: float = param(0.6, lo=0.0, hi=50.0, step=0.05, unit="m", label="Loop search floor radius")
+    loop_sigma_per_m: float = param(0.03, lo=0.0, hi=1.0, step=0.005, unit="m/m", label="Pose uncertainty per m")
+    loop_yaw_rad: float = param(0.6, lo=0.01, hi=3.2, step=0.01, unit="rad", label="Loop search floor angle")
+    loop_yaw_per_m: float = param(0.01, lo=0.0, hi=1.0, step=0.001, unit="rad/m", label="Heading uncertainty per m")
+    loop_gate_chi2: float = param(7.81, lo=0.1, hi=100.0, step=0.1, unit="chi2", label="Loop candidate gate")
+    loop_candidates: int = param(2, lo=0, hi=20, step=1, unit="", label="Position candidates per keyframe")
+    loop_random_k: int = param(1, lo=0, hi=20, step=1, unit="", label="Random candidates (k)")
+    loop_random_first_n: int = param(0, lo=0, hi=100000, step=1, unit="keyframes",
+                                     label="Random candidates from the first n (0 = all old)")
+    loop_submap_keyframes: int = param(4, lo=0, hi=50, step=1, unit="keyframes", label="Submap neighbours each side")
+    loop_search_m: float = param(0.4, lo=0.0, hi=5.0, step=0.05, unit="m", label="Loop match search window")
+    loop_search_rad: float = param(0.2, lo=0.0, hi=1.5, step=0.01, unit="rad", label="Loop match search angle")
+    loop_min_score: float = param(0.7, lo=0.0, hi=1.0, step=0.01, unit="", label="Loop closure minimum score")
+    loop_information_scale: float = param(0.05, lo=1e-4, hi=10.0, step=1e-3, unit="x match",
+                                          label="Loop edge information scale")
+    optimise_every: int = param(0, lo=0, hi=10000, step=1, unit="keyframes",
+                                label="Also optimise every (0 = after closures only)")
+    kernel: str = choice("cauchy", options=("cauchy", "huber", "none"), label="Robust kernel")
+    kernel_width: float = param(3.0, lo=0.01, hi=1000.0, step=0.1, unit="sqrt(chi2)", label="Kernel width")
+    max_iterations: int = param(20, lo=1, hi=1000, step=1, unit="solves", label="Optimiser iterations")
+    rebuild_shift_m: float = param(0.02, lo=0.0, hi=5.0, step=0.005, unit="m", label="Rebuild map above shift")
+    rebuild_shift_rad: float = param(0.01, lo=0.0, hi=1.0, step=0.005, unit="rad", label="Rebuild map above turn")
+    seed: int = param(0, lo=0, hi=2**31 - 1, step=1, unit="", label="Random seed")
+
+
 SECTIONS: tuple[type[Section], ...] = (DepthParams, SpikeParams, AssociationParams, EkfParams, LineParams,
                                        FrontendParams, GridParams, PeopleParams, LaserParams, HectorParams,
-                                       RbpfParams)
+                                       RbpfParams, GraphParams)
 
 
 @dataclass(frozen=True, slots=True)
@@ -280,6 +326,7 @@ class SlamParams:
     laser: LaserParams = field(default_factory=LaserParams)
     hector: HectorParams = field(default_factory=HectorParams)
     rbpf: RbpfParams = field(default_factory=RbpfParams)
+    graph: GraphParams = field(default_factory=GraphParams)
 
     def to_dict(self) -> dict[str, dict[str, Any]]:
         return {f.name: dataclasses.asdict(getattr(self, f.name)) for f in dataclasses.fields(self)}

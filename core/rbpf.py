@@ -30,7 +30,7 @@ from filterpy.monte_carlo import systematic_resample
 from numpy.typing import NDArray
 
 from core.grid import GridMap
-from core.hector import ScanInput, integrate_tiled, sensor_points
+from core.hector import ScanInput, integrate_tiled, match_options, odometry_prior, sensor_points
 from core.params import GridParams, HectorParams, RbpfParams
 from core.records import Pose2D, wrap_angle
 from core.scan_match import MatchOptions, MatchResult, PosePrior, ProbabilityMap, match
@@ -63,7 +63,8 @@ class RbpfState:
     updates: int = 0
     resamples: int = 0
     neff: float = 0.0
-    last_match: MatchResult | None = None  # the best particle's, at the last update
+    last_match: MatchResult | None = None  # the best particle's, at the last update (or the last tracked scan)
+    track_levels: tuple[ProbabilityMap, ...] = ()  # the best particle's map around it, for scan odometry
 
     def best_index(self) -> int:
         return int(np.argmax([p.log_weight for p in self.particles])) if self.particles else 0
@@ -137,13 +138,35 @@ def draw_from_motion(pose: Pose2D, delta: Pose2D, params: RbpfParams, rng: np.ra
 def step(state: RbpfState, inputs: ScanInput, params: RbpfParams, hector: HectorParams,
          grid_params: GridParams) -> RbpfState:
     """Accumulate the odometry; run a filter update once the robot moved or turned enough."""
-    since = state.since_update.compose(inputs.odom.as_pose())
     if not state.particles:
         return _first_scan(inputs, params, hector, grid_params)
+    since = state.since_update.compose(inputs.odom.as_pose())
+    last_match = state.last_match
+    if params.scan_odometry == "on" and state.track_levels:
+        since, last_match = _track(state, since, inputs, hector)
     moved = math.hypot(since.x_m, since.y_m)
     if moved < params.linearUpdate and abs(since.yaw_rad) < params.angularUpdate:
-        return replace(state, since_update=since)
+        return replace(state, since_update=since, last_match=last_match)
     return filter_update(replace(state, since_update=since), inputs, params, hector, grid_params)
+
+
+def _track(state: RbpfState, since: Pose2D, inputs: ScanInput, hector: HectorParams) -> tuple[Pose2D, MatchResult]:
+    """Scan odometry between filter updates: the scan matched to the best particle's map.
+
+    GMapping moves its particles by the wheels alone between updates (1 m
+    apart by default). The Create's wheels turn 25 % long, and a narrow Kinect
+    view seen 0.5 rad later overlaps its last map update little, so the
+    update's match starts far off and can lock onto the wrong wall. Matching
+    every scan to the best map (hector's tracking, the wheels as its prior)
+    keeps the accumulated motion right; the filter update still samples,
+    matches and weighs every particle on its own map.
+    """
+    anchor = state.particles[state.best_index()].pose
+    guess = anchor.compose(since)
+    prior = odometry_prior(guess, inputs.odom, hector)
+    points = sensor_points(inputs, hector.max_range_m)
+    result = match(state.track_levels, points, guess, match_options(hector), prior)
+    return (anchor.inverse().compose(result.pose) if result.matched else since), result
 
 
 def _first_scan(inputs: ScanInput, params: RbpfParams, hector: HectorParams, grid_params: GridParams) -> RbpfState:
@@ -152,7 +175,8 @@ def _first_scan(inputs: ScanInput, params: RbpfParams, hector: HectorParams, gri
                            grid_params, hector.max_range_m)
     node = PathNode(inputs.scan.stamp_s, origin, None)
     particles = tuple(Particle(origin, grid, 0.0, node) for _ in range(params.particles))
-    return RbpfState(particles=particles, neff=float(params.particles))
+    return RbpfState(particles=particles, neff=float(params.particles),
+                     track_levels=_track_levels(particles[0], inputs, params, hector))
 
 
 def filter_update(state: RbpfState, inputs: ScanInput, params: RbpfParams, hector: HectorParams,
@@ -174,7 +198,17 @@ def filter_update(state: RbpfState, inputs: ScanInput, params: RbpfParams, hecto
         log_w_new = [0.0] * len(parents)
         resamples += 1
     particles = _integrate(state.particles, poses, parents, log_w_new, inputs, hector, grid_params)
-    return RbpfState(particles, Pose2D(0.0, 0.0, 0.0), state.updates + 1, resamples, neff, moved[best][2])
+    best_now = particles[int(np.argmax(log_w_new))]
+    return RbpfState(particles, Pose2D(0.0, 0.0, 0.0), state.updates + 1, resamples, neff, moved[best][2],
+                     _track_levels(best_now, inputs, params, hector))
+
+
+def _track_levels(particle: Particle, inputs: ScanInput, params: RbpfParams,
+                  hector: HectorParams) -> tuple[ProbabilityMap, ...]:
+    if params.scan_odometry != "on":
+        return ()
+    points = sensor_points(inputs, hector.max_range_m)
+    return local_levels(particle.grid, particle.pose, points, hector.levels, params.linearUpdate + 0.5)
 
 
 def _integrate(old: Sequence[Particle], poses: Sequence[Pose2D], parents: Sequence[int], log_w: Sequence[float],
@@ -227,13 +261,14 @@ def _cost_at(levels: Sequence[ProbabilityMap], points: FloatArray, pose: Pose2D,
     return match(levels[-1:], points, pose, fixed, prior).cost
 
 
-def local_levels(grid: TiledGrid, around: Pose2D, points: FloatArray, levels: int) -> tuple[ProbabilityMap, ...]:
+def local_levels(grid: TiledGrid, around: Pose2D, points: FloatArray, levels: int,
+                 margin_m: float = 1.0) -> tuple[ProbabilityMap, ...]:
     """The particle's map cut around the scan, at `levels` resolutions (coarse first) by max-pooling.
 
     Pooling keeps an occupied cell occupied at the coarse level, so the wide
     basin still points at the walls; a particle keeps only its fine map.
     """
-    reach = float(np.max(np.hypot(points[:, 0], points[:, 1]))) + 1.0 if points.size else 1.0
+    reach = (float(np.max(np.hypot(points[:, 0], points[:, 1]))) if points.size else 0.0) + margin_m
     fine = ProbabilityMap.of(grid.patch(around.x_m - reach, around.y_m - reach,
                                         around.x_m + reach, around.y_m + reach))
     out = [fine]

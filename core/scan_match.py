@@ -45,9 +45,17 @@ class ProbabilityMap:
     origin_y_m: float
 
     @staticmethod
-    def of(grid: GridMap) -> ProbabilityMap:
-        return ProbabilityMap(np.asarray(grid.probability(), dtype=np.float64), grid.resolution_m,
-                              grid.origin_x_m, grid.origin_y_m)
+    def of(grid: GridMap, saturation_logodds: float = 1.7) -> ProbabilityMap:
+        """The map value the matcher climbs: occupied evidence, 0 for free and unknown alike, 1 when saturated.
+
+        Hector climbs the occupancy probability itself. On a young map, where a
+        wall has been hit once (p = 0.7) and free space read once (p = 0.4),
+        the step from free (0.4) to unknown (0.5) is as steep as the wall's and
+        pulls endpoints out through the free space; counting only occupied
+        evidence leaves the walls as the one thing to climb.
+        """
+        values = np.clip(np.asarray(grid.logodds, dtype=np.float64) / saturation_logodds, 0.0, 1.0)
+        return ProbabilityMap(values, grid.resolution_m, grid.origin_x_m, grid.origin_y_m)
 
 
 @dataclass(frozen=True, slots=True)
@@ -63,7 +71,7 @@ class MatchOptions:
     iterations: int = 10  # Gauss-Newton steps per level at most
     residual_sigma: float = 0.2  # scale of (1 - M): weighs the scan against the prior
     min_points: int = 10
-    converged_step: float = 1e-4  # stop a level when the step is below this (m and rad)
+    converged_step: float = 2e-4  # stop a level when the step is below this (m and rad)
 
 
 @dataclass(frozen=True, slots=True)
@@ -96,27 +104,28 @@ def transform(points: FloatArray, pose: FloatArray) -> FloatArray:
 def interpolate(pmap: ProbabilityMap, xy: FloatArray) -> tuple[FloatArray, FloatArray]:
     """M at world points and its gradient dM/d(x, y), bilinear between cell centres.
 
-    Points outside the map (or within half a cell of its edge) read 0.5
-    (unknown) with zero gradient, so they neither pull nor push.
+    Points outside the map (or within half a cell of its edge) read 0, as
+    unknown cells do, with zero gradient, so they neither pull nor push.
     """
     values = pmap.values
     rows, cols = values.shape
-    u = (xy[:, 0] - pmap.origin_x_m) / pmap.resolution_m - 0.5  # continuous column, cell centres at integers
-    v = (xy[:, 1] - pmap.origin_y_m) / pmap.resolution_m - 0.5
-    c0 = np.floor(u).astype(np.int64)
-    r0 = np.floor(v).astype(np.int64)
+    u = (xy[:, 0] - pmap.origin_x_m) * (1.0 / pmap.resolution_m) - 0.5  # continuous column, centres at integers
+    v = (xy[:, 1] - pmap.origin_y_m) * (1.0 / pmap.resolution_m) - 0.5
+    c0 = np.floor(u)
+    r0 = np.floor(v)
     inside = (c0 >= 0) & (c0 < cols - 1) & (r0 >= 0) & (r0 < rows - 1)
-    c0, r0 = np.where(inside, c0, 0), np.where(inside, r0, 0)
     du, dv = u - c0, v - r0
-    m00, m01 = values[r0, c0], values[r0, c0 + 1]
-    m10, m11 = values[r0 + 1, c0], values[r0 + 1, c0 + 1]
-    m = dv * (du * m11 + (1 - du) * m10) + (1 - dv) * (du * m01 + (1 - du) * m00)
-    dm_du = dv * (m11 - m10) + (1 - dv) * (m01 - m00)
+    flat = np.where(inside, r0 * cols + c0, 0).astype(np.intp)
+    table = values.ravel()
+    m00, m01 = table[flat], table[flat + 1]
+    m10, m11 = table[flat + cols], table[flat + cols + 1]
+    top, bottom = m11 - m10, m01 - m00
+    m = dv * (m10 + du * top) + (1 - dv) * (m00 + du * bottom)
+    dm_du = dv * top + (1 - dv) * bottom
     dm_dv = du * (m11 - m01) + (1 - du) * (m10 - m00)
-    grad = np.column_stack((dm_du, dm_dv)) / pmap.resolution_m
-    m = np.where(inside, m, 0.5)
-    grad[~inside] = 0.0
-    return m, grad
+    scale = np.where(inside, 1.0 / pmap.resolution_m, 0.0)
+    grad = np.column_stack((dm_du * scale, dm_dv * scale))
+    return np.where(inside, m, 0.0), grad
 
 
 def point_jacobian(points: FloatArray, yaw_rad: float) -> FloatArray:
@@ -145,10 +154,19 @@ def match(levels: Sequence[ProbabilityMap], points: FloatArray, guess: Pose2D, o
     xi = np.array([guess.x_m, guess.y_m, guess.yaw_rad])
     if points.shape[0] < options.min_points or not levels:
         return _unmatched(guess, points.shape[0], prior)
+    start = xi.copy()
     total_iterations = 0
     for pmap in levels:
         xi, used = _refine(pmap, points, xi, options, prior)
         total_iterations += used
+    if len(levels) > 1:
+        # A coarse level's blocky cells can pull a good guess (the odometry's) out of the fine level's
+        # basin; refining the guess on the fine level alone as well and keeping the better fit costs one
+        # level and never does worse than either path.
+        direct, used = _refine(levels[-1], points, start, options, prior)
+        total_iterations += used
+        if _cost(levels[-1], points, direct, options, prior) < _cost(levels[-1], points, xi, options, prior):
+            xi = direct
     r, jac = residuals_and_jacobian(levels[-1], points, xi)
     w = 1.0 / options.residual_sigma**2
     scan_info = w * jac.T @ jac
@@ -163,24 +181,30 @@ def _refine(pmap: ProbabilityMap, points: FloatArray, xi: FloatArray, options: M
             prior: PosePrior | None) -> tuple[FloatArray, int]:
     """Gauss-Newton steps on one level, damped Levenberg-Marquardt style.
 
-    Plain Gauss-Newton assumes small residuals; a young map's occupied cells
-    read 0.7, not 1, and the undamped step then overshoots a cell and walks
+    Plain Gauss-Newton assumes small residuals; a young map's walls read
+    well below 1, and the undamped step then overshoots a cell and walks
     off. A step that raises the cost is refused and the damping raised.
+    Each trial's residuals and Jacobian are kept, so an accepted step costs
+    one map lookup.
     """
-    cost = _cost(pmap, points, xi, options, prior)
+    w = 1.0 / options.residual_sigma**2
+    r, jac = residuals_and_jacobian(pmap, points, xi)
+    cost = w * float(r @ r) + _prior_cost(xi, prior)
     damping = 1e-3
     used = 0
     while used < options.iterations:
         used += 1
-        hessian, gradient = _normal_equations(pmap, points, xi, options, prior)
+        hessian, gradient = _normal_equations(r, jac, xi, w, prior)
         step = -np.linalg.solve(hessian + damping * np.diag(np.diag(hessian)), gradient)
         trial = xi + step
         trial[2] = wrap_angle(float(trial[2]))
-        trial_cost = _cost(pmap, points, trial, options, prior)
+        r_t, jac_t = residuals_and_jacobian(pmap, points, trial)
+        trial_cost = w * float(r_t @ r_t) + _prior_cost(trial, prior)
         if trial_cost <= cost:
-            xi, cost = trial, trial_cost
+            gain = cost - trial_cost
+            xi, cost, r, jac = trial, trial_cost, r_t, jac_t
             damping = max(damping / 3.0, 1e-7)
-            if np.all(np.abs(step) < options.converged_step):
+            if np.all(np.abs(step) < options.converged_step) or gain <= 1e-6 * max(cost, 1e-12):
                 break
         else:
             damping *= 8.0
@@ -196,10 +220,8 @@ def _cost(pmap: ProbabilityMap, points: FloatArray, xi: FloatArray, options: Mat
     return float(r @ r) / options.residual_sigma**2 + _prior_cost(xi, prior)
 
 
-def _normal_equations(pmap: ProbabilityMap, points: FloatArray, xi: FloatArray, options: MatchOptions,
+def _normal_equations(r: FloatArray, jac: FloatArray, xi: FloatArray, w: float,
                       prior: PosePrior | None) -> tuple[FloatArray, FloatArray]:
-    r, jac = residuals_and_jacobian(pmap, points, xi)
-    w = 1.0 / options.residual_sigma**2
     hessian = w * jac.T @ jac
     gradient = w * jac.T @ r
     if prior is not None:

@@ -35,7 +35,7 @@ def run(args: argparse.Namespace) -> int:
     results: dict[str, float] = dict(pipeline.run(frames=args.frames))
     parts = ["app.benchmarks.oi", "app.benchmarks.session", "app.benchmarks.logs", "app.benchmarks.people",
              "app.benchmarks.laser"]
-    parts += ["app.benchmarks.graph"]
+    parts += ["app.benchmarks.graph", "app.benchmarks.scan_slam"]
     parts += ["app.benchmarks.sweep"]
     parts += ["app.benchmarks.gui"] if args.gui else []
     for name in parts:

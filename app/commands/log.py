@@ -24,7 +24,9 @@ from typing import Any
 import numpy as np
 
 from app.commands.common import add_param_arguments, build_params
-from app.headless import BACKENDS
+from app.headless import BACKENDS, with_backend
+from core.grid import GridMap
+from core.hector import ScanInput
 from core.landmark_slam import (
     ASSOCIATIONS,
     DeadReckoningMap,
@@ -38,13 +40,18 @@ from core.landmark_slam import (
 from core.params import SlamParams
 from core.pipeline import SlamState, landmarks_of
 from core.records import OdomDelta, Pose2D, Scan
+from core.scan_pipeline import BackendState, backend_grid, backend_pose, backend_step
 from drivers import export
 from drivers.logs.crop import check_fov, crop_scan, parse_range
 from drivers.logs.detect import FORMATS, open_log
 from drivers.logs.records import LandmarkSighting, LandmarkTruth, LaserMount, LogRecord
 
 log = logging.getLogger(__name__)
-LOG_BACKENDS = ("ekf", *BACKENDS)
+LOG_BACKENDS = tuple(BACKENDS)
+SCAN_BACKENDS = ("hector", "rbpf", "graph")
+# Laser logs under the scan-matching backends: a laser's beams are a degree apart, not a Kinect's 0.09,
+# so every beam clears free space.
+LASER_SCAN_DEFAULTS = ("grid.beam_step=1",)
 
 # Defaults for landmark logs, measured on MRCLAM Dataset1 robots 1-5 (see README, "slamdesk log"). The
 # Create's camera sees barcodes up to ~5 m with ~0.1 m range and ~0.03 rad bearing error, far worse than
@@ -98,7 +105,11 @@ class LogRun:
 
 
 def log_params(args: argparse.Namespace, landmark_log: bool) -> SlamParams:
-    return build_params(args, base_overrides=tuple(LANDMARK_DEFAULTS) if landmark_log else ())
+    if landmark_log:
+        return build_params(args, base_overrides=tuple(LANDMARK_DEFAULTS))
+    if args.backend in SCAN_BACKENDS:
+        return with_backend(build_params(args, base_overrides=LASER_SCAN_DEFAULTS), args.backend)
+    return build_params(args)
 
 
 def run(args: argparse.Namespace) -> int:
@@ -128,8 +139,11 @@ def run(args: argparse.Namespace) -> int:
         total = min(total, args.max_steps)
     progress = None if args.quiet or not sys.stderr.isatty() else _progress_bar
     slam_start = time.perf_counter()
+    grid = None
     if landmark_log:
         state, run_ = _run_sightings(records, association, params, total, progress)
+    elif args.backend in SCAN_BACKENDS:
+        state, run_, grid = run_scan_backend(records, params, fov, window, total, progress)
     else:
         state, run_ = _run_scans(records, params, fov, window, total, progress)
     slam_s = time.perf_counter() - slam_start
@@ -138,7 +152,7 @@ def run(args: argparse.Namespace) -> int:
     truth = tuple(getattr(reader, "truth", ()))
     summary = _summary(args, reader, run_, state, truth, association if landmark_log else None,
                        parse_s, slam_s, time.perf_counter() - start, fov, window)
-    _write(args.out, run_, state, summary)
+    _write(args.out, run_, state, summary, grid)
     keys = ("frames", "landmarks", "wall_s", "landmark_rmse_m")
     print(json.dumps({k: summary[k] for k in keys if k in summary}))
     return 0
@@ -170,6 +184,38 @@ def _run_scans(records: Iterable[LogRecord], params: SlamParams, fov: float | No
             if len(run_.stamps_s) >= total:
                 break
     return state, run_
+
+
+def run_scan_backend(records: Iterable[LogRecord], params: SlamParams, fov: float | None,
+                     window: tuple[float, float] | None, total: int,
+                     progress: Any) -> tuple[SlamState, LogRun, GridMap | None]:
+    """A laser log through hector, rbpf or graph: one pose per scan, stamped with the log's time."""
+    run_ = LogRun()
+    mount = Pose2D(0.0, 0.0, 0.0)
+    odom: OdomDelta | None = None
+    odom_pose = Pose2D(0.0, 0.0, 0.0)
+    backend: BackendState | None = None
+    for record in records:
+        if isinstance(record, OdomDelta):
+            odom = record if odom is None else odom.combined(record)
+        elif isinstance(record, LaserMount):
+            mount = record.pose
+        elif isinstance(record, Scan):
+            scan = crop_scan(record, fov, window) if fov is not None or window is not None else record
+            delta = odom or OdomDelta(scan.stamp_s, 0.0, 0.0, 0.0)
+            t0 = time.perf_counter()
+            backend = backend_step(backend, ScanInput(scan, delta, mount), params)
+            run_.step_ms.append(1e3 * (time.perf_counter() - t0))
+            odom = None
+            odom_pose = odom_pose.compose(delta.as_pose())
+            run_.stamps_s.append(scan.stamp_s)
+            run_.estimate.append(backend_pose(backend))
+            run_.odometry.append(odom_pose)
+            if progress is not None and len(run_.stamps_s) % 50 == 0:
+                progress(len(run_.stamps_s), total)
+            if len(run_.stamps_s) >= total:
+                break
+    return SlamState(), run_, backend_grid(backend) if backend is not None else None
 
 
 def _run_sightings(records: list[LogRecord], association: str, params: SlamParams, total: int,
@@ -288,8 +334,11 @@ def _summary(args: argparse.Namespace, reader: Any, run_: LogRun, state: SlamSta
     return out
 
 
-def _write(out_dir: Path, run_: LogRun, state: SlamState, summary: dict[str, Any]) -> None:
+def _write(out_dir: Path, run_: LogRun, state: SlamState, summary: dict[str, Any],
+           grid: GridMap | None = None) -> None:
     out_dir.mkdir(parents=True, exist_ok=True)
+    if grid is not None:
+        export.write_map(out_dir / "map", grid)
     export.write_tum(out_dir / "trajectory_est.tum", run_.stamps_s, run_.estimate)
     export.write_tum(out_dir / "trajectory_odom.tum", run_.stamps_s, run_.odometry)
     export.write_landmarks_csv(out_dir / "landmarks.csv", landmarks_of(state))

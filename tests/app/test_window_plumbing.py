@@ -27,7 +27,7 @@ def test_settings_remember_view_choices(qtbot, make_window, settings: QSettings)
 
 def test_menus_exist_with_shortcuts(window: MainWindow) -> None:
     titles = [a.text().replace("&", "") for a in window.menuBar().actions()]
-    assert titles == ["File", "View", "Robot", "Help"]
+    assert titles == ["File", "View", "Robot", "SLAM", "Tools", "Help"]
     assert window.actions_by_name["estop"].shortcut().toString() == "Esc"
     assert window.actions_by_name["connect"].shortcut().toString() == "Ctrl+K"
 
