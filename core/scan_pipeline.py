@@ -15,7 +15,7 @@ from typing import TYPE_CHECKING
 import numpy as np
 from numpy.typing import NDArray
 
-from core import hector, rbpf
+from core import graph_slam, hector, rbpf
 from core.backend_view import BackendView
 from core.depth import band_scan, blank, slice_row
 from core.grid import GridMap
@@ -25,8 +25,8 @@ from core.records import Pose2D, frozen_array
 if TYPE_CHECKING:
     from core.pipeline import SlamState, StepInputs, StepResult
 
-BackendState = hector.HectorState | rbpf.RbpfState
-SCAN_BACKENDS = ("hector", "rbpf")
+BackendState = hector.HectorState | rbpf.RbpfState | graph_slam.GraphSlamState
+SCAN_BACKENDS = ("hector", "rbpf", "graph")
 
 
 def initial_backend(params: SlamParams) -> BackendState:
@@ -35,6 +35,8 @@ def initial_backend(params: SlamParams) -> BackendState:
         return hector.initial_state(params.hector, params.grid)
     if name == "rbpf":
         return rbpf.RbpfState()
+    if name == "graph":
+        return graph_slam.GraphSlamState()
     raise ValueError(f"frontend.backend: {name!r} is not a scan-matching backend ({', '.join(SCAN_BACKENDS)})")
 
 
@@ -44,25 +46,36 @@ def backend_step(state: BackendState | None, inputs: hector.ScanInput, params: S
     if name == "hector":
         current = state if isinstance(state, hector.HectorState) else initial_backend(params)
         return hector.step(current, inputs, params.hector, params.grid)  # type: ignore[arg-type]
+    if name == "graph":
+        current_g = state if isinstance(state, graph_slam.GraphSlamState) else graph_slam.GraphSlamState()
+        return graph_slam.step(current_g, inputs, params.graph, params.hector, params.grid)
     current_pf = state if isinstance(state, rbpf.RbpfState) else rbpf.RbpfState()
     return rbpf.step(current_pf, inputs, params.rbpf, params.hector, params.grid)
 
 
 def backend_pose(state: BackendState) -> Pose2D:
+    if isinstance(state, graph_slam.GraphSlamState):
+        return state.pose
     return state.pose if isinstance(state, hector.HectorState) else state.best_pose()
 
 
 def map_version(state: BackendState) -> int:
     """Changes whenever the backend's map does, so the grid is rebuilt for drawing only then."""
+    if isinstance(state, graph_slam.GraphSlamState):
+        return state.map_updates
     return state.map_updates if isinstance(state, hector.HectorState) else state.updates
 
 
 def backend_grid(state: BackendState) -> GridMap | None:
+    if isinstance(state, graph_slam.GraphSlamState):
+        return state.finest()
     return state.finest() if isinstance(state, hector.HectorState) else rbpf.best_grid(state)
 
 
 def backend_covariance(state: BackendState) -> NDArray[np.float64]:
     """Hector: the inverse of the last match's information; rbpf: the particles' weighted spread."""
+    if isinstance(state, graph_slam.GraphSlamState):
+        return state.covariance()
     if isinstance(state, hector.HectorState):
         match = state.last_match
         if match is None or not match.matched:
@@ -79,6 +92,8 @@ def backend_covariance(state: BackendState) -> NDArray[np.float64]:
 
 
 def backend_view(state: BackendState, params: SlamParams, with_path: bool = True) -> BackendView:
+    if isinstance(state, graph_slam.GraphSlamState):
+        return graph_slam.graph_view(state, params.hector)
     match = state.last_match
     score = match.score if match is not None else math.nan
     degeneracy = match.degeneracy if match is not None else 1.0
