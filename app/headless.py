@@ -24,7 +24,8 @@ from drivers.sim.lab import FRAME_DT_S, SimLab, SimTick
 log = logging.getLogger(__name__)
 # name -> (frontend.backend, frontend.landmarks); the scan-matching backends use no landmarks
 BACKENDS = {"ekf": ("ekf", "both"), "ekf-spikes": ("ekf", "spikes"), "ekf-lines": ("ekf", "lines"),
-            "hector": ("hector", "both"), "rbpf": ("rbpf", "both")}
+            "hector": ("hector", "both"), "rbpf": ("rbpf", "both"),
+            "graph": ("graph", "both")}
 
 
 def with_backend(params: SlamParams, backend: str) -> SlamParams:
