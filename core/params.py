@@ -276,7 +276,7 @@ class GraphParams(Section):
     keyframe_angle_rad: float = param(0.35, lo=0.02, hi=3.2, step=0.01, unit="rad", label="Keyframe angle")
     local_map_keyframes: int = param(10, lo=1, hi=1000, step=1, unit="keyframes",
                                      label="Tracker's local map: newest keyframes")
-    weak_direction_above: float = param(0.85, lo=0.0, hi=1.0, step=0.01, unit="",
+    weak_direction_above: float = param(1.0, lo=0.0, hi=1.0, step=0.01, unit="",
                                         label="Odometry holds the weak direction above degeneracy")
     edge_information_scale: float = param(0.05, lo=1e-4, hi=1.0, step=1e-3, unit="x match",
                                           label="Odometry edge information scale")
