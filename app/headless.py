@@ -15,7 +15,7 @@ from core import metrics
 from core.params import SlamParams
 from core.people import MaskScore, human_mask_scores
 from core.pipeline import SlamState, StepInputs, StepResult, landmarks_of, step
-from core.records import DepthFrame, Intrinsics, Landmark, OdomDelta, Pose2D
+from core.records import DepthFrame, Intrinsics, Landmark, OdomDelta, Pose2D, Scan
 from drivers import export
 from drivers.sim.drive_script import DriveScript
 from drivers.sim.kinect import KinectModel
@@ -83,6 +83,7 @@ class FrameInput:
     odom: OdomDelta
     intrinsics: Intrinsics
     truth: Pose2D | None = None
+    laser: Scan | None = None  # a laser scan in the laser's frame, on the frames that bring one
 
 
 def run_stream(inputs: Iterable[FrameInput], params: SlamParams, total: int | None = None,
@@ -93,7 +94,7 @@ def run_stream(inputs: Iterable[FrameInput], params: SlamParams, total: int | No
     state = SlamState()
     record = RunRecord()
     for index, item in enumerate(inputs):
-        state, result = step(state, StepInputs(item.frame, item.odom, item.intrinsics), params)
+        state, result = step(state, StepInputs(item.frame, item.odom, item.intrinsics, item.laser), params)
         visible = visible_landmarks(result, camera.hfov_deg, camera.min_range_m, camera.max_range_m)
         record.add(result, item.truth, visible)
         record.people_method = result.people_method
@@ -113,7 +114,7 @@ def sim_frames(lab: SimLab, script: DriveScript, seconds: float,
         tick = lab.tick(v, omega)
         if on_tick is not None:
             on_tick(tick, v, omega)
-        yield FrameInput(tick.frame, tick.odom, lab.intrinsics, tick.truth.pose)
+        yield FrameInput(tick.frame, tick.odom, lab.intrinsics, tick.truth.pose, tick.laser)
 
 
 def run_sim(lab: SimLab, script: DriveScript, seconds: float, params: SlamParams,

@@ -131,16 +131,20 @@ class LineParams(Section):
 
 
 SLAM_BACKENDS = ("ekf", "hector", "rbpf", "graph")
+# What the grids and scan-matching backends see: the Kinect's band pseudo-scan, the laser scan, or both merged.
+SCAN_SOURCES = ("kinect", "laser", "merged")
 
 
 @dataclass(frozen=True, slots=True)
 class FrontendParams(Section):
-    """Which SLAM backend runs, and which landmarks feed the EKF (the backends ekf-spikes, ekf-lines, ekf)."""
+    """Which SLAM backend runs, which landmarks feed the EKF (the backends ekf-spikes, ekf-lines, ekf), and
+    which scan feeds the grids and the scan-matching backends (`scan`: kinect, laser or merged, seed 004)."""
 
     SECTION: ClassVar[str] = "frontend"
     backend: str = choice("ekf", options=SLAM_BACKENDS, label="SLAM backend")
     landmarks: str = choice("both", options=("spikes", "lines", "both"), label="Landmarks")
     grid: str = choice("on", options=("on", "off"), label="Occupancy grid")
+    scan: str = choice("kinect", options=SCAN_SOURCES, label="Scan from")
 
 
 @dataclass(frozen=True, slots=True)

@@ -39,6 +39,7 @@ from core.params import SlamParams
 from core.people import PeopleModel, PersonBlob, resolve_method, segment_people
 from core.records import DepthFrame, Intrinsics, Landmark, LineLandmark, OdomDelta, Pose2D, Scan, frozen_array
 from core.scan_pipeline import BackendState, backend_pose, scan_step
+from core.scan_select import needs_laser, select_scan
 from core.spikes import Spikes, spikes
 
 __all__ = ["SlamState", "StepInputs", "StepResult", "ObservationView", "step", "landmarks_of", "line_landmarks_of"]
@@ -61,11 +62,14 @@ class SlamState:
     people: PeopleModel = field(default_factory=PeopleModel)  # the background for depth-only people finding
     rng_seed: int = 0  # RANSAC sampling is seeded per frame from this, so runs repeat exactly
     scan_backend: BackendState | None = None  # hector / rbpf state when one of them is the backend
+    # Odometry since the last scan the backend matched, on frames without a laser scan (frontend.scan laser/merged)
+    pending_odom: OdomDelta | None = None
 
     @property
     def pose(self) -> Pose2D:
         if self.scan_backend is not None:
-            return backend_pose(self.scan_backend)
+            pose = backend_pose(self.scan_backend)
+            return pose if self.pending_odom is None else pose.compose(self.pending_odom.as_pose())
         x = self.filter.x
         return Pose2D(float(x[0]), float(x[1]), float(x[2]))
 
@@ -75,6 +79,7 @@ class StepInputs:
     frame: DepthFrame
     odom: OdomDelta
     intrinsics: Intrinsics
+    laser: Scan | None = None  # a laser scan in the laser's frame, on the frames that bring one
 
 
 @dataclass(frozen=True, slots=True)
@@ -111,6 +116,7 @@ class StepResult:
     people_method: str = "sdk"  # how this frame's people were found: "sdk", "segment" or "off"
     people: tuple[PersonBlob, ...] = ()
     backend: BackendView | None = None  # match quality, particles: the scan-matching backends only
+    scan_source: NDArray[np.uint8] | None = None  # per beam of a laser or merged `scan`: 0 none, 1 Kinect, 2 laser
 
 
 def step(state: SlamState, inputs: StepInputs, params: SlamParams) -> tuple[SlamState, StepResult]:
@@ -167,7 +173,7 @@ def step(state: SlamState, inputs: StepInputs, params: SlamParams) -> tuple[Slam
     grown = grow_points(grown, ranges[unmatched], bearings[unmatched], params)
     grown = grow_lines(grown, lines.features, line_matches, params)
     clock.lap("ekf_ms")
-    scan, grid_map = _map_scan(grown, blanked, inputs.intrinsics, params, clock)
+    scan, scan_source, grid_map = _map_scan(grown, blanked, inputs, params, clock)
     grown = replace(grown, grid=grid_map, people=people_model)
     views = tuple(
         ObservationView(float(world_xy[i, 0]), float(world_xy[i, 1]), a.radius_m,
@@ -180,7 +186,7 @@ def step(state: SlamState, inputs: StepInputs, params: SlamParams) -> tuple[Slam
         pose_cov=frozen_array(grown.filter.P[:3, :3].copy()), odom_pose=odom_pose,
         landmarks=landmarks_of(grown), nis=diagnostics.nis, nis_dof=diagnostics.dof,
         timings_ms=clock.laps, lines=lines, line_landmarks=line_landmarks_of(grown), scan=scan, grid=grid_map,
-        people_method=people_method, people=people_found,
+        people_method=people_method, people=people_found, scan_source=scan_source,
     )
     return grown, result
 
@@ -203,19 +209,34 @@ def _find_people(state: SlamState, inputs: StepInputs, pose: NDArray[np.float64]
     return marked, model, method, seg.people
 
 
-def _map_scan(state: SlamState, blanked: Blanked, intrinsics: Intrinsics, params: SlamParams,
-              clock: _Clock) -> tuple[Scan | None, grid.GridMap | None]:
-    """Step 7 for the grid: the band pseudo-scan integrated along the corrected pose."""
+def _map_scan(state: SlamState, blanked: Blanked, inputs: StepInputs, params: SlamParams,
+              clock: _Clock) -> tuple[Scan | None, NDArray[np.uint8] | None, grid.GridMap | None]:
+    """Step 7 for the grid: the scan of `frontend.scan` integrated along the corrected pose.
+
+    The Kinect's pseudo-scan every `grid.every_frames` frames; the laser or merged scan
+    (in the robot frame) on every frame that brings a laser scan (10 Hz for a URG).
+    """
     # The grid changes slowly: integrating every few frames (6 Hz at the default) is as good
     # as every frame for the map and saves most of the band-scan and ray-casting cost.
-    if params.frontend.grid != "on" or (state.grid is not None and state.frame_index % params.grid.every_frames):
-        return None, state.grid
-    scan = band_scan(blanked, intrinsics, params.depth, params.spikes.min_range_m, params.spikes.max_range_m)
+    choice = params.frontend.scan
+    if params.frontend.grid != "on":
+        return None, None, state.grid
+    if needs_laser(choice) and inputs.laser is None:
+        return None, None, state.grid
+    if not needs_laser(choice) and state.grid is not None and state.frame_index % params.grid.every_frames:
+        return None, None, state.grid
+    kinect = None
+    if choice != "laser":
+        kinect = band_scan(blanked, inputs.intrinsics, params.depth, params.spikes.min_range_m,
+                           params.spikes.max_range_m)
+    chosen = select_scan(choice, kinect, inputs.laser, params.laser)
     clock.lap("band_ms")
+    if chosen is None:
+        return None, None, state.grid
     current = state.grid if state.grid is not None else grid.empty_grid(params.grid)
-    updated = grid.integrate(current, scan, state.pose, params.grid)
+    updated = grid.integrate(current, chosen.in_robot_frame, state.pose, params.grid)
     clock.lap("grid_update_ms")
-    return scan, updated
+    return chosen.in_robot_frame, chosen.source, updated
 
 
 class _Clock:

@@ -20,13 +20,15 @@ from core.backend_view import BackendView
 from core.depth import band_scan, blank, slice_row
 from core.grid import GridMap
 from core.params import SlamParams
-from core.records import Pose2D, frozen_array
+from core.records import OdomDelta, Pose2D, frozen_array
+from core.scan_select import select_scan
 
 if TYPE_CHECKING:
     from core.pipeline import SlamState, StepInputs, StepResult
 
 BackendState = hector.HectorState | rbpf.RbpfState | graph_slam.GraphSlamState
 SCAN_BACKENDS = ("hector", "rbpf", "graph")
+_UNMATCHED_COV = np.diag([1e-6, 1e-6, 1e-6])  # before the first scan: the start pose, known
 
 
 def initial_backend(params: SlamParams) -> BackendState:
@@ -112,7 +114,12 @@ def backend_view(state: BackendState, params: SlamParams, with_path: bool = True
 
 
 def scan_step(state: SlamState, inputs: StepInputs, params: SlamParams) -> tuple[SlamState, StepResult]:
-    """A depth frame through a scan-matching backend: blank, pseudo-scan, match, map."""
+    """A depth frame (and a laser scan, if any) through a scan-matching backend: blank, scan, match, map.
+
+    `frontend.scan` picks the scan (core.scan_select). With laser or merged, a frame without a
+    laser scan runs no match: its odometry is carried over to the next frame that has one, and
+    the pose reported meanwhile is the last match composed with the odometry since.
+    """
     from core.pipeline import EMPTY_SPIKES, StepResult, _Clock, _find_people
 
     clock = _Clock()
@@ -122,26 +129,34 @@ def scan_step(state: SlamState, inputs: StepInputs, params: SlamParams) -> tuple
     frame, people_model, people_method, people_found = _find_people(state, inputs, _pose_array(previous), params)
     blanked = blank(frame)
     sliced = slice_row(blanked, inputs.intrinsics, params.depth)
-    scan = band_scan(blanked, inputs.intrinsics, params.depth, params.spikes.min_range_m, params.spikes.max_range_m)
+    kinect = None
+    if params.frontend.scan != "laser":
+        kinect = band_scan(blanked, inputs.intrinsics, params.depth, params.spikes.min_range_m,
+                           params.spikes.max_range_m)
+    chosen = select_scan(params.frontend.scan, kinect, inputs.laser, params.laser)
     clock.lap("band_ms")
-    mount = Pose2D(params.laser.kinect_mount_x_m, params.laser.kinect_mount_y_m, params.laser.kinect_mount_yaw_rad)
-    backend = backend_step(previous, hector.ScanInput(scan, odom, mount), params)
-    clock.lap(f"{params.frontend.backend}_ms")
-    grid = state.grid
-    if previous is None or type(previous) is not type(backend) or map_version(previous) != map_version(backend):
-        grid = backend_grid(backend)
-    clock.lap("grid_update_ms")
-    pose = backend_pose(backend)
+    carried = odom if state.pending_odom is None else state.pending_odom.combined(odom)
+    pending: OdomDelta | None = carried
+    backend, grid = previous, state.grid
+    if chosen is not None:
+        backend = backend_step(previous, hector.ScanInput(chosen.scan, carried, chosen.mount), params)
+        pending = None
+        clock.lap(f"{params.frontend.backend}_ms")
+        if previous is None or type(previous) is not type(backend) or map_version(previous) != map_version(backend):
+            grid = backend_grid(backend)
+        clock.lap("grid_update_ms")
     grown = replace(state, scan_backend=backend, grid=grid, people=people_model, odom_pose=odom_pose,
-                    frame_index=state.frame_index + 1,
+                    frame_index=state.frame_index + 1, pending_odom=pending,
                     travel_m=state.travel_m + math.hypot(odom.dx_m, odom.dy_m),
                     turn_deg=state.turn_deg + abs(math.degrees(odom.dyaw_rad)))
     result = StepResult(
         stamp_s=inputs.frame.stamp_s, frame_index=state.frame_index, blanked=blanked, slice=sliced,
-        spikes=EMPTY_SPIKES, observations=(),
-        pose=pose, pose_cov=frozen_array(backend_covariance(backend)), odom_pose=odom_pose, landmarks=(),
-        nis=math.nan, nis_dof=0, timings_ms=clock.laps, scan=scan, grid=grid, people_method=people_method,
-        people=people_found, backend=backend_view(backend, params),
+        spikes=EMPTY_SPIKES, observations=(), pose=grown.pose,
+        pose_cov=frozen_array(backend_covariance(backend) if backend is not None else _UNMATCHED_COV),
+        odom_pose=odom_pose, landmarks=(), nis=math.nan, nis_dof=0, timings_ms=clock.laps,
+        scan=chosen.in_robot_frame if chosen is not None else None, grid=grid, people_method=people_method,
+        people=people_found, backend=backend_view(backend, params) if backend is not None else None,
+        scan_source=chosen.source if chosen is not None else None,
     )
     return grown, result
 

@@ -2,7 +2,10 @@
 
 `SimLab.tick(v, omega)` advances simulated time by one camera frame (1/30 s)
 and returns what the real sensors would have delivered: a depth frame, the
-odometry measured over the frame, and the ground truth. The robot link is
+odometry measured over the frame, and the ground truth; with a laser mounted
+(`SimLab(..., laser=SimLaserModel())`) also a laser scan at the laser's own rate
+(10 Hz for the URG: every third frame, None in between), rendered at the
+robot's true pose of that frame. The robot link is
 either the real Open Interface path (`SerialLink`: CreateRobot talking to a
 SimCreateServer over socket://) or, for unit tests of the core only, the
 simulated body read directly (`DirectLink`).
@@ -17,9 +20,10 @@ from typing import Protocol
 
 import numpy as np
 
-from core.records import DepthFrame, Intrinsics, OdomDelta, Truth
+from core.records import DepthFrame, Intrinsics, OdomDelta, Pose2D, Scan, Truth
 from drivers.sim.kinect import KinectModel, SimKinect
 from drivers.sim.kinematics import CREATE2_WHEELBASE_M, OdometryErrorProfile, SimRobotBody
+from drivers.sim.laser import SimLaserModel, render_scan
 from drivers.sim.world import World
 
 FRAME_DT_S = 1.0 / 30.0
@@ -30,6 +34,7 @@ class SimTick:
     frame: DepthFrame
     odom: OdomDelta
     truth: Truth
+    laser: Scan | None = None  # a scan in the laser's frame on the frames the laser delivers one
 
 
 class RobotLink(Protocol):
@@ -83,13 +88,19 @@ class SimLab:
     """A world with a robot and a Kinect, stepped one camera frame at a time."""
 
     def __init__(self, world: World, seed: int, link_factory: LinkFactory | None = None,
-                 profile: OdometryErrorProfile | None = None, kinect: KinectModel | None = None) -> None:
+                 profile: OdometryErrorProfile | None = None, kinect: KinectModel | None = None,
+                 laser: SimLaserModel | None = None) -> None:
         self.world = world
         rng = np.random.default_rng(seed)
         body_rng, camera_rng = rng.spawn(2)
+        # A third child of the same seed: the body's and camera's streams are those of a lab without a laser.
+        self._laser_rng = rng.spawn(1)[0]
         self.kinect = SimKinect(world, camera_rng, kinect)
+        self.laser = laser
         self.link: RobotLink = (link_factory or DirectLink)(world, body_rng, profile)
         self.time_s = 0.0
+        self.frames = 0
+        self._laser_scans = 0
         self.bump_frames = 0  # frames in which the robot was pressed against something
 
     @property
@@ -108,7 +119,19 @@ class SimLab:
         raw, _ = self.kinect.render(pose, self.time_s)
         frame = DepthFrame.from_sdk(self.time_s, raw)
         truth = Truth(self.time_s, pose, self.world.people_at(self.time_s))
-        return SimTick(frame, OdomDelta(self.time_s, odom.dx_m, odom.dy_m, odom.dyaw_rad), truth)
+        self.frames += 1
+        scan = self._laser_scan(pose)
+        return SimTick(frame, OdomDelta(self.time_s, odom.dx_m, odom.dy_m, odom.dyaw_rad), truth, scan)
+
+    def _laser_scan(self, pose: Pose2D) -> Scan | None:
+        """The laser's scan on the first frame at or after each of its scan times (the first on frame 1)."""
+        if self.laser is None:
+            return None
+        due_frame = self._laser_scans * (1.0 / self.laser.scan_hz) / FRAME_DT_S
+        if self.frames - 1 < due_frame - 1e-6:
+            return None
+        self._laser_scans += 1
+        return render_scan(self.world, pose, self.time_s, self.laser, self._laser_rng)
 
     def close(self) -> None:
         self.link.close()
