@@ -108,7 +108,7 @@ def correlative_seed(pmap: ProbabilityMap, points: FloatArray, guess: Pose2D, se
     cc = col[:, :, None, None] + offsets[None, None, None, :]
     rows, cols = pmap.values.shape
     inside = (rr >= 0) & (rr < rows) & (cc >= 0) & (cc < cols)
-    values = np.where(inside, pmap.values[np.clip(rr, 0, rows - 1), np.clip(cc, 0, cols - 1)], 0.5)
+    values = np.where(inside, pmap.values[np.clip(rr, 0, rows - 1), np.clip(cc, 0, cols - 1)], 0.0)
     score = values.mean(axis=1)  # (A, dy, dx)
     a, dy, dx = np.unravel_index(int(np.argmax(score)), score.shape)
     return Pose2D(guess.x_m + offsets[dx] * res, guess.y_m + offsets[dy] * res, wrap_angle(float(yaws[a])))
