@@ -74,6 +74,10 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                         help="landmark logs: the dataset's ids or our association (default: ids when the log has them)")
     parser.add_argument("--fov-deg", type=float, default=None, help="laser logs: keep beams within +-F/2 of the front")
     parser.add_argument("--range-m", default=None, metavar="A:B", help="laser logs: readings outside A..B invalid")
+    parser.add_argument("--scan", choices=("kinect", "laser", "merged"), default="laser",
+                        help="laser logs: the log's scans (laser, default) or a Kinect-like crop of them to "
+                             "57 deg / 0.8-4 m (kinect, unless --fov-deg / --range-m say otherwise); merged needs a "
+                             "Kinect, which a laser log has not")
     parser.add_argument("--lenient", action="store_true", help="skip and count malformed lines instead of failing")
     parser.add_argument("--max-steps", type=int, default=None, help="stop after this many scans / sighting groups")
     add_param_arguments(parser)
@@ -115,8 +119,11 @@ def log_params(args: argparse.Namespace, landmark_log: bool) -> SlamParams:
 def run(args: argparse.Namespace) -> int:
     if args.backend not in LOG_BACKENDS:
         raise ValueError(f"unknown backend {args.backend!r} (known: {', '.join(LOG_BACKENDS)})")
-    fov = check_fov(args.fov_deg) if args.fov_deg is not None else None
-    window = parse_range(args.range_m) if args.range_m is not None else None
+    if args.scan == "merged":
+        raise ValueError("--scan merged: a laser log has no Kinect to merge with (use --scan laser, or --scan kinect "
+                         "for a 57 deg / 0.8-4 m crop of its scans)")
+    fov = check_fov(args.fov_deg) if args.fov_deg is not None else (57.0 if args.scan == "kinect" else None)
+    window = parse_range(args.range_m) if args.range_m is not None else ((0.8, 4.0) if args.scan == "kinect" else None)
     if args.max_steps is not None and args.max_steps < 1:
         raise ValueError("--max-steps: expected a positive number")
     start = time.perf_counter()

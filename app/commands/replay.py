@@ -18,7 +18,8 @@ from typing import Any
 
 from app.commands.common import add_param_arguments, build_params
 from app.headless import FrameInput, run_stream, summarise, with_backend, write_outputs
-from core.params import SlamParams
+from core.params import SCAN_SOURCES, SlamParams
+from core.scan_select import needs_laser
 from drivers.prefetch import prefetched
 from drivers.session import SessionDamagedError, SessionReader, open_session, topics
 
@@ -30,6 +31,9 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--out", type=Path, default=Path("runs/replay"), help="output directory")
     add_param_arguments(parser, "the parameters recorded in the session")
     parser.add_argument("--backend", default=None, help="SLAM backend (default: the one recorded in the session)")
+    parser.add_argument("--scan", choices=SCAN_SOURCES, default=None,
+                        help="what the grid and scan-matching backends see: the Kinect's pseudo-scan, the laser "
+                             "scans on /scan, or both merged (default: the one recorded in the session)")
     parser.add_argument("--start", type=float, default=0.0, metavar="SECONDS",
                         help="start this many seconds into the session")
     parser.add_argument("--quiet", action="store_true", help="no progress bar")
@@ -39,6 +43,11 @@ def replay_params(args: argparse.Namespace, session: SessionReader) -> SlamParam
     params = build_params(args, session.params)
     if args.backend is not None:
         params = with_backend(params, args.backend)
+    if args.scan is not None:
+        params = params.with_value("frontend.scan", args.scan)
+    if needs_laser(params.frontend.scan) and not session.has_scans():
+        raise ValueError(f"{args.session}: --scan {params.frontend.scan} needs laser scans on {topics.SCAN.name}; "
+                         "this session has none (use --scan kinect)")
     return params
 
 
@@ -85,7 +94,7 @@ def _inputs(session: SessionReader, start_s: float, seen: _Seen) -> Iterator[Fra
         for item in session.frames(start_s):
             if item.params is not None:
                 seen.param_changes_s.append(item.frame.stamp_s - session.start_stamp_s)
-            yield FrameInput(item.frame, item.odom, item.intrinsics, item.truth)
+            yield FrameInput(item.frame, item.odom, item.intrinsics, item.truth, item.laser)
     except SessionDamagedError as error:
         seen.damage = error
 

@@ -16,7 +16,7 @@ import queue
 import threading
 from collections.abc import Collection, Generator, Iterator
 from contextlib import closing
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from pathlib import Path
 from types import TracebackType
 from typing import Any, BinaryIO
@@ -25,7 +25,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from core.params import SlamParams
-from core.records import DepthFrame, Intrinsics, OdomDelta, Pose2D, Truth
+from core.records import DepthFrame, Intrinsics, OdomDelta, Pose2D, Scan, Truth
 from drivers.session import messages, topics
 from drivers.session.errors import NotASessionError, SessionDamagedError, SessionError
 from drivers.session.mcap_reader import ChunkError, ChunkRef, McapReader, Message, NotMcapError
@@ -46,6 +46,7 @@ class SessionFrame:
     people_xy_m: tuple[tuple[float, float], ...] = ()
     dropped_before: int = 0  # frames just before this one whose images the recorder dropped
     params: SlamParams | None = None  # parameters the operator changed to just before this frame, else None
+    laser: Scan | None = None  # the latest /scan recorded since the previous yielded frame (laser frame)
 
     @property
     def truth_record(self) -> Truth | None:
@@ -217,6 +218,7 @@ class SessionReader:
         group = _Group()
         pending: OdomDelta | None = None
         changed: SlamParams | None = None
+        laser: Scan | None = None
         dropped = 0
         initial = True
         for message in self._messages(None, start_stamp_s, prefetch=True):
@@ -224,6 +226,8 @@ class SessionReader:
             if name != topics.FRAME.name:
                 if name in _FRAME_PARTS:
                     group.parts[name] = message.data
+                elif name == topics.SCAN.name:
+                    laser = self._scan(message)
                 elif name == topics.PARAMS.name:
                     if initial and start_s <= 0:
                         initial = False  # the set in force at the start is `self.params`, not a change
@@ -244,11 +248,22 @@ class SessionReader:
                 continue
             if topics.DEPTH.name not in parts:
                 continue
-            yield self._frame(commit, parts, odom, dropped, changed)
-            pending, dropped, changed = None, 0, None
+            yield replace(self._frame(commit, parts, odom, dropped, changed), laser=laser)
+            pending, dropped, changed, laser = None, 0, None, None
         if dropped:
             log.warning("%s: the last %d frames have no depth image (dropped while recording)", self.path.name,
                         dropped)
+
+    def _scan(self, message: Message) -> Scan:
+        try:
+            return messages.scan_of(message.data)
+        except (ValueError, TypeError, KeyError) as error:
+            raise SessionError(f"{self.path}: malformed {topics.SCAN.name} record at "
+                               f"{message.log_time_ns * 1e-9:.3f} s: {error}") from None
+
+    def has_scans(self) -> bool:
+        """Whether the session recorded laser scans on /scan."""
+        return any(t.name == topics.SCAN.name and t.count > 0 for t in self.topics())
 
     def _commit(self, message: Message) -> dict[str, Any]:
         try:

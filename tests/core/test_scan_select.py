@@ -1,0 +1,61 @@
+"""frontend.scan: the Kinect pseudo-scan, the laser or the merged scan into the grids and scan backends."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from app.headless import with_backend
+from core.params import SlamParams
+from core.pipeline import SlamState, StepInputs, StepResult, step
+from core.scan_merge import SOURCE_KINECT, SOURCE_LASER
+from core.scan_select import needs_laser, select_scan
+from drivers.sim.lab import SimLab
+from drivers.sim.laser import SimLaserModel
+from drivers.sim.world import load_world
+
+
+def _run(params: SlamParams, frames: int, laser: bool = True) -> tuple[SlamState, list[StepResult]]:
+    lab = SimLab(load_world("lab"), 1, laser=SimLaserModel() if laser else None)
+    state, results = SlamState(), []
+    for _ in range(frames):
+        tick = lab.tick(0.25, 0.2)
+        state, result = step(state, StepInputs(tick.frame, tick.odom, lab.intrinsics, tick.laser), params)
+        results.append(result)
+    return state, results
+
+
+@pytest.mark.parametrize("backend", ["ekf", "hector"])
+def test_the_merged_scan_carries_both_sources_into_the_result(backend: str) -> None:
+    params = with_backend(SlamParams(), backend).with_value("frontend.scan", "merged")
+    state, (result,) = _run(params, 1)
+    assert result.scan is not None and result.scan_source is not None
+    assert len(result.scan_source) == len(result.scan.ranges_m) == 1024
+    assert {SOURCE_KINECT, SOURCE_LASER} <= set(np.unique(result.scan_source).tolist())
+    assert state.grid is not None and np.any(np.asarray(state.grid.logodds) > 0)
+
+
+def test_the_kinect_choice_has_no_sources_and_ignores_the_laser() -> None:
+    params = with_backend(SlamParams(), "hector")
+    _, with_laser = _run(params, 4)
+    _, without = _run(params, 4, laser=False)
+    assert all(r.scan_source is None for r in with_laser)
+    assert [r.pose for r in with_laser] == [r.pose for r in without]
+
+
+def test_frames_without_a_laser_scan_carry_their_odometry_to_the_next() -> None:
+    params = with_backend(SlamParams(), "hector").with_value("frontend.scan", "laser")
+    state, results = _run(params, 4)
+    assert [r.scan is not None for r in results] == [True, False, False, True]
+    assert all(r.scan_source is None or set(np.unique(r.scan_source).tolist()) <= {0, SOURCE_LASER}
+               for r in results)
+    assert state.pending_odom is None
+    # Between scans the pose moves on with the odometry, from the last match
+    assert results[2].pose != results[0].pose and results[1].pose != results[2].pose
+
+
+def test_needs_laser_names_the_choices() -> None:
+    assert not needs_laser("kinect") and needs_laser("laser") and needs_laser("merged")
+    with pytest.raises(ValueError, match="frontend.scan"):
+        needs_laser("sonar")
+    assert select_scan("merged", None, None, SlamParams().laser) is None
