@@ -2,12 +2,16 @@
 
 from __future__ import annotations
 
+import math
+from dataclasses import replace
+
 import numpy as np
 import pytest
 
 from app.headless import with_backend
 from core.params import SlamParams
 from core.pipeline import SlamState, StepInputs, StepResult, step
+from core.records import Pose2D
 from core.scan_merge import SOURCE_KINECT, SOURCE_LASER
 from core.scan_select import needs_laser, select_scan
 from drivers.sim.lab import SimLab
@@ -59,3 +63,21 @@ def test_needs_laser_names_the_choices() -> None:
     with pytest.raises(ValueError, match="frontend.scan"):
         needs_laser("sonar")
     assert select_scan("merged", None, None, SlamParams().laser) is None
+
+
+def test_the_merged_scan_holds_the_low_box_the_kinect_sees() -> None:
+    """Seed 004 at the scan level: facing the lab's 0.19 m box, the merged scan has Kinect endpoints on it."""
+    world = load_world("lab")
+    (cx, cy), start = (2.3, 3.0), world.start
+    yaw = math.atan2(cy - start.y_m, cx - start.x_m)
+    lab = SimLab(replace(world, start=Pose2D(start.x_m, start.y_m, yaw)), 1, laser=SimLaserModel())
+    tick = lab.tick(0.0, 0.0)
+    params = with_backend(SlamParams(), "hector").with_value("frontend.scan", "merged")
+    _, result = step(SlamState(), StepInputs(tick.frame, tick.odom, lab.intrinsics, tick.laser), params)
+    assert result.scan is not None and result.scan_source is not None
+    pose = tick.truth.pose
+    a = np.asarray(result.scan.angles_rad) + pose.yaw_rad
+    r = np.asarray(result.scan.ranges_m)
+    x, y = pose.x_m + r * np.cos(a), pose.y_m + r * np.sin(a)
+    on_box = np.isfinite(r) & (np.abs(x - cx) <= 0.25) & (np.abs(y - cy) <= 0.2)
+    assert np.sum(on_box) >= 10 and set(np.unique(result.scan_source[on_box]).tolist()) == {SOURCE_KINECT}
