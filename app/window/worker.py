@@ -252,7 +252,8 @@ class SlamWorker(QObject):
         params = self._params
         try:
             tick = source.tick(*command)
-            self._state, result = step(self._state, StepInputs(tick.frame, tick.odom, intrinsics), params)
+            laser = getattr(tick, "laser", None)  # a simulated laser's or a replayed session's /scan
+            self._state, result = step(self._state, StepInputs(tick.frame, tick.odom, intrinsics, laser), params)
             if self._tap is not None:
                 self._tap.record(tick, command, params)
         except EOFError:  # the end of a replayed session: not an error
