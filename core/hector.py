@@ -73,7 +73,8 @@ def initial_state(params: HectorParams, grid_params: GridParams) -> HectorState:
 def odometry_prior(guess: Pose2D, odom: OdomDelta, params: HectorParams) -> PosePrior:
     """The wheels' belief about the new pose: noise grows with the distance and the turn since the last scan."""
     dist = math.hypot(odom.dx_m, odom.dy_m)
-    sigma_xy = params.odom_sigma_xy_m + params.odom_sigma_per_m * dist
+    sigma_xy = (params.odom_sigma_xy_m + params.odom_sigma_per_m * dist
+                + params.odom_sigma_xy_per_rad * abs(odom.dyaw_rad))
     sigma_yaw = params.odom_sigma_yaw_rad + params.odom_sigma_per_rad * abs(odom.dyaw_rad)
     return PosePrior(guess, np.diag([sigma_xy**-2, sigma_xy**-2, sigma_yaw**-2]))
 
@@ -82,9 +83,12 @@ def match_options(params: HectorParams) -> MatchOptions:
     return MatchOptions(iterations=params.iterations, residual_sigma=params.residual_sigma)
 
 
-def sensor_points(inputs: ScanInput, max_range_m: float) -> NDArray[np.float64]:
-    """The scan's endpoints in the robot frame (through the sensor's mount)."""
-    pts = scan_points(inputs.scan, max_range_m)
+def sensor_points(inputs: ScanInput, max_range_m: float, step: int = 1) -> NDArray[np.float64]:
+    """The scan's endpoints in the robot frame (through the sensor's mount), every `step`-th beam."""
+    scan = inputs.scan
+    if step > 1:
+        scan = Scan(scan.stamp_s, scan.angles_rad[::step], scan.ranges_m[::step], scan.range_min_m, scan.range_max_m)
+    pts = scan_points(scan, max_range_m)
     m = inputs.mount
     c, s = math.cos(m.yaw_rad), math.sin(m.yaw_rad)
     return np.column_stack((m.x_m + c * pts[:, 0] - s * pts[:, 1], m.y_m + s * pts[:, 0] + c * pts[:, 1]))

@@ -238,11 +238,18 @@ class HectorParams(Section):
                                            label="Map update angle cap (share of the view)")
     match_range_margin_m: float = param(0.5, lo=0.0, hi=5.0, step=0.1, unit="m", label="Unmatched far margin")
     iterations: int = param(8, lo=1, hi=50, step=1, unit="", label="Iterations per level")
-    residual_sigma: float = param(0.2, lo=0.01, hi=1.0, step=0.01, unit="", label="Map residual scale")
+    # The scan's endpoints are not independent (neighbouring columns see the same wall, with the same
+    # map error), so each counts as 1 / sigma^2 = 1: at 0.2 the scan outvoted the wheels 25 times over
+    # and dragged a robot turning in place 0.25 m sideways onto a misregistered corner.
+    residual_sigma: float = param(1.0, lo=0.01, hi=5.0, step=0.01, unit="", label="Map residual scale")
     max_range_m: float = param(12.0, lo=0.5, hi=80.0, step=0.5, unit="m", label="Usable range")
     use_odometry: str = choice("on", options=("on", "off"), label="Odometry prior")
-    odom_sigma_xy_m: float = param(0.01, lo=0.0005, hi=1.0, step=0.0005, unit="m", label="Odometry noise floor")
+    # Per scan: a standing or turning robot barely moves its centre, so the floor is small; what the wheels
+    # get wrong grows with the distance driven and the angle turned.
+    odom_sigma_xy_m: float = param(0.002, lo=0.0005, hi=1.0, step=0.0005, unit="m", label="Odometry noise floor")
     odom_sigma_per_m: float = param(0.2, lo=0.0, hi=2.0, step=0.01, unit="m/m", label="Odometry noise per m")
+    odom_sigma_xy_per_rad: float = param(0.05, lo=0.0, hi=2.0, step=0.01, unit="m/rad",
+                                         label="Odometry position noise per rad")
     odom_sigma_yaw_rad: float = param(0.01, lo=0.0005, hi=1.0, step=0.0005, unit="rad", label="Turn noise floor")
     odom_sigma_per_rad: float = param(0.3, lo=0.0, hi=2.0, step=0.01, unit="rad/rad", label="Turn noise per rad")
     window_refresh_m: float = param(1.0, lo=0.1, hi=10.0, step=0.1, unit="m", label="Match window refresh")
@@ -268,6 +275,7 @@ class RbpfParams(Section):
     resampleThreshold: float = param(0.5, lo=0.0, hi=1.0, step=0.05, unit="N", label="Resample below N_eff/N")  # noqa: N815
     ogain: float = param(3.0, lo=1.0, hi=100.0, step=0.5, unit="", label="Likelihood smoothing gain")
     lskip: int = param(0, lo=0, hi=20, step=1, unit="beams", label="Beams skipped in the likelihood")
+    beam_spacing_deg: float = param(0.25, lo=0.0, hi=5.0, step=0.05, unit="deg", label="Densest beams matched")
     seed: int = param(0, lo=0, hi=2**31 - 1, step=1, unit="", label="Random seed")
 
 

@@ -182,9 +182,18 @@ def _first_scan(inputs: ScanInput, params: RbpfParams, hector: HectorParams, gri
 def filter_update(state: RbpfState, inputs: ScanInput, params: RbpfParams, hector: HectorParams,
                   grid_params: GridParams) -> RbpfState:
     rng = np.random.default_rng((params.seed, state.updates))
-    points = sensor_points(inputs, hector.max_range_m)[:: params.lskip + 1]
-    options = MatchOptions(iterations=hector.iterations, residual_sigma=hector.residual_sigma)
-    moved = [propose(p, state.since_update, points, params, hector, options, rng) for p in state.particles]
+    points = likelihood_points(inputs, params, hector)
+    # A particle's start is a random draw, not a trusted guess: no second fine-level pass from it.
+    options = MatchOptions(iterations=hector.iterations, residual_sigma=hector.residual_sigma, check_guess=False)
+    # Particles that share a map (copies from one resampling) share its cut-out too.
+    windows: dict[int, tuple[ProbabilityMap, ...]] = {}
+    moved = []
+    for p in state.particles:
+        if id(p.grid) not in windows:
+            windows[id(p.grid)] = local_levels(p.grid, p.pose.compose(state.since_update), points, hector.levels,
+                                               margin_m=1.0 + math.hypot(state.since_update.x_m,
+                                                                         state.since_update.y_m))
+        moved.append(propose(p, state.since_update, points, windows[id(p.grid)], params, options, rng))
     log_w = [p.log_weight + lw for p, (_, lw, _) in zip(state.particles, moved, strict=True)]
     weights = normalised_weights(log_w)
     neff = effective_sample_size(weights)
@@ -211,6 +220,20 @@ def _track_levels(particle: Particle, inputs: ScanInput, params: RbpfParams,
     return local_levels(particle.grid, particle.pose, points, hector.levels, params.linearUpdate + 0.5)
 
 
+def likelihood_points(inputs: ScanInput, params: RbpfParams, hector: HectorParams) -> FloatArray:
+    """The beams each particle matches and weighs: every (lskip + 1)-th, at most one per `beam_spacing_deg`.
+
+    GMapping's lskip is for lasers with beams 0.25-1 degree apart; the Kinect
+    pseudo-scan has 640 columns in 57 degrees (0.09 degrees), so it is thinned
+    to a laser's density first. A laser scan is left as it is.
+    """
+    angles = np.asarray(inputs.scan.angles_rad)
+    spacing = float(np.median(np.abs(np.diff(angles)))) if angles.size > 1 else 1.0
+    thin = max(1, int(round(math.radians(params.beam_spacing_deg) / max(spacing, 1e-9))))
+    points = sensor_points(inputs, hector.max_range_m, step=thin)
+    return points[:: params.lskip + 1]
+
+
 def _integrate(old: Sequence[Particle], poses: Sequence[Pose2D], parents: Sequence[int], log_w: Sequence[float],
                inputs: ScanInput, hector: HectorParams, grid_params: GridParams) -> tuple[Particle, ...]:
     """Each surviving particle's map with the scan added; copies of one parent share the new map."""
@@ -227,14 +250,13 @@ def _integrate(old: Sequence[Particle], poses: Sequence[Pose2D], parents: Sequen
     return tuple(out)
 
 
-def propose(particle: Particle, since: Pose2D, points: FloatArray, params: RbpfParams, hector: HectorParams,
-            options: MatchOptions, rng: np.random.Generator) -> tuple[Pose2D, float, MatchResult]:
+def propose(particle: Particle, since: Pose2D, points: FloatArray, levels: tuple[ProbabilityMap, ...],
+            params: RbpfParams, options: MatchOptions, rng: np.random.Generator) -> tuple[Pose2D, float, MatchResult]:
     """The improved proposal for one particle: (new pose, log weight increment, match)."""
     predicted = particle.pose.compose(since)
     sigmas = np.maximum(motion_sigmas(since, params), [0.01, 0.01, 0.005])
     prior = PosePrior(predicted, _world_information(sigmas, particle.pose.yaw_rad))
     start = draw_from_motion(particle.pose, since, params, rng)
-    levels = local_levels(particle.grid, predicted, points, hector.levels)
     result = match(levels, points, start, options, prior)
     if not result.matched or result.score < params.minimumScore:
         return start, -0.5 * _cost_at(levels, points, start, options, prior) / params.ogain, result
@@ -280,7 +302,8 @@ def local_levels(grid: TiledGrid, around: Pose2D, points: FloatArray, levels: in
 def _pool(pmap: ProbabilityMap) -> ProbabilityMap:
     v = pmap.values
     rows, cols = (v.shape[0] // 2) * 2, (v.shape[1] // 2) * 2
-    pooled = v[:rows, :cols].reshape(rows // 2, 2, cols // 2, 2).max(axis=(1, 3))
+    v = v[:rows, :cols]
+    pooled = np.maximum(np.maximum(v[0::2, 0::2], v[1::2, 0::2]), np.maximum(v[0::2, 1::2], v[1::2, 1::2]))
     return ProbabilityMap(pooled, 2 * pmap.resolution_m, pmap.origin_x_m, pmap.origin_y_m)
 
 

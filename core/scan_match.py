@@ -72,6 +72,7 @@ class MatchOptions:
     residual_sigma: float = 0.2  # scale of (1 - M): weighs the scan against the prior
     min_points: int = 10
     converged_step: float = 2e-4  # stop a level when the step is below this (m and rad)
+    check_guess: bool = True  # also refine the guess on the fine level alone and keep the better fit
 
 
 @dataclass(frozen=True, slots=True)
@@ -159,7 +160,7 @@ def match(levels: Sequence[ProbabilityMap], points: FloatArray, guess: Pose2D, o
     for pmap in levels:
         xi, used = _refine(pmap, points, xi, options, prior)
         total_iterations += used
-    if len(levels) > 1:
+    if len(levels) > 1 and options.check_guess:
         # A coarse level's blocky cells can pull a good guess (the odometry's) out of the fine level's
         # basin; refining the guess on the fine level alone as well and keeping the better fit costs one
         # level and never does worse than either path.
