@@ -10,10 +10,11 @@ model. Then loop closures are sought for the new keyframe (core.graph_loops).
 
 After an accepted closure (or every `optimise_every` keyframes) the graph is optimised with a
 robust kernel (core.pose_graph) inside the step; the app's worker thread runs the step, so it
-is in the background of the GUI. If any keyframe moved by more than `rebuild_shift_m` /
-`rebuild_shift_rad` from where its scan is in the map, the tracker's maps are rebuilt from
-every keyframe at its corrected pose (core.graph_map) and the tracker is re-anchored at the
-corrected newest keyframe; otherwise the map stays and only the reported pose follows the graph.
+is in the background of the GUI. The map (`finest`) holds every keyframe scan: a new keyframe
+is added to it, and if any mapped keyframe moved by more than `rebuild_shift_m` /
+`rebuild_shift_rad` it is rebuilt from every keyframe at its corrected pose (core.graph_map).
+The tracker itself matches against a local map of the newest `local_map_keyframes` keyframes,
+rebuilt at their graph poses at every keyframe, and is re-anchored on the newest one.
 
 The state is immutable: `step`, `reject_closure` and `optimise_now` return new states.
 """
