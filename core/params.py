@@ -264,6 +264,7 @@ class RbpfParams(Section):
     particles: int = param(30, lo=1, hi=300, step=1, unit="", label="Particles")
     # before `str` below: after it, `str` names that field in this class body
     scan_odometry: str = choice("on", options=("on", "off"), label="Scan odometry between updates")
+    scan_odometry_noise: float = param(0.2, lo=0.01, hi=1.0, step=0.01, unit="x", label="Scan odometry noise scale")
     linearUpdate: float = param(1.0, lo=0.0, hi=5.0, step=0.05, unit="m", label="Linear update")  # noqa: N815
     angularUpdate: float = param(0.5, lo=0.0, hi=3.2, step=0.05, unit="rad", label="Angular update")  # noqa: N815
     map_update_interval: float = param(5.0, lo=0.0, hi=60.0, step=0.5, unit="s", label="Map publish interval")

@@ -7,8 +7,8 @@ the robot has moved `linearUpdate` or turned `angularUpdate`:
 1. each particle draws a pose from GMapping's motion model (srr, srt, str, stt);
 2. the improved proposal: the scan is matched against the particle's own map
    from that draw, with the motion model as a Gaussian prior; the new pose is
-   drawn from the Gaussian around the match's mode (its covariance the inverse
-   of the match information, Grisetti et al. Eq. 18-19);
+   the mode of that Gaussian proposal (Grisetti et al. Eq. 18-19), as
+   GMapping takes its matcher's result;
 3. the importance weight is the Laplace estimate of the proposal's normaliser,
    eta = integral p(z | x, m) p(x | x', u) dx, from the match's cost and
    information (Eq. 20); costs are divided by `ogain` as GMapping smooths
@@ -119,10 +119,18 @@ def seeded_systematic_resample(weights: FloatArray, seed: tuple[int, int]) -> ND
 
 
 def motion_sigmas(delta: Pose2D, params: RbpfParams) -> FloatArray:
-    """GMapping's MotionModel::drawFromMotion standard deviations for a relative motion."""
+    """GMapping's MotionModel::drawFromMotion standard deviations for a relative motion.
+
+    With scan odometry on, the motion between updates was measured by
+    matching every scan, not by the wheels alone, and is that much better
+    known: srr..stt (GMapping's wheel figures) are scaled by
+    `scan_odometry_noise`. Left at the wheels' spread, a corridor's
+    unconstrained direction let each update's match wander 0.5 m.
+    """
     dx, dy, dth = abs(delta.x_m), abs(delta.y_m), abs(delta.yaw_rad)
     sxy = 0.3 * params.srr
-    return np.array([
+    scale = params.scan_odometry_noise if params.scan_odometry == "on" else 1.0
+    return scale * np.array([
         params.srr * dx + params.str * dth + sxy * dy,
         params.srr * dy + params.str * dth + sxy * dx,
         params.stt * dth + params.srt * math.hypot(dx, dy),
@@ -254,18 +262,16 @@ def propose(particle: Particle, since: Pose2D, points: FloatArray, levels: tuple
             params: RbpfParams, options: MatchOptions, rng: np.random.Generator) -> tuple[Pose2D, float, MatchResult]:
     """The improved proposal for one particle: (new pose, log weight increment, match)."""
     predicted = particle.pose.compose(since)
-    sigmas = np.maximum(motion_sigmas(since, params), [0.01, 0.01, 0.005])
+    sigmas = np.maximum(motion_sigmas(since, params), [0.002, 0.002, 0.001])
     prior = PosePrior(predicted, _world_information(sigmas, particle.pose.yaw_rad))
     start = draw_from_motion(particle.pose, since, params, rng)
     result = match(levels, points, start, options, prior)
     if not result.matched or result.score < params.minimumScore:
         return start, -0.5 * _cost_at(levels, points, start, options, prior) / params.ogain, result
-    cov = np.linalg.inv(result.information)
-    draw = rng.multivariate_normal(np.zeros(3), 0.5 * (cov + cov.T))
-    mode = result.pose
-    pose = Pose2D(mode.x_m + draw[0], mode.y_m + draw[1], wrap_angle(mode.yaw_rad + draw[2]))
+    # The new pose is the proposal's mode, as GMapping takes its matcher's result: drawing around it
+    # as well only adds jitter, since the particles already differ by their motion draws and maps.
     _, logdet = np.linalg.slogdet(result.information)
-    return pose, -0.5 * result.cost / params.ogain - 0.5 * logdet, result
+    return result.pose, -0.5 * result.cost / params.ogain - 0.5 * logdet, result
 
 
 def _world_information(sigmas: FloatArray, yaw_rad: float) -> FloatArray:
