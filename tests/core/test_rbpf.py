@@ -62,7 +62,8 @@ def test_motion_model_spread_matches_gmapping_sigmas() -> None:
 
 def _scan_input(pose_from: Pose2D, pose_to: Pose2D, fov_rad: float = 2 * math.pi) -> ScanInput:
     delta = pose_to.relative_to(pose_from)
-    return ScanInput(room_scan(pose_to, beams=180, fov_rad=fov_rad), OdomDelta(0.0, delta.x_m, delta.y_m, delta.yaw_rad))
+    odom = OdomDelta(0.0, delta.x_m, delta.y_m, delta.yaw_rad)
+    return ScanInput(room_scan(pose_to, beams=180, fov_rad=fov_rad), odom)
 
 
 def test_particle_maps_are_shared_until_written() -> None:
