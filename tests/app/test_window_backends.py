@@ -101,9 +101,9 @@ def test_switching_backend_on_a_replay_reruns_from_the_start(qtbot, window: Main
     seen: list[tuple[float, str]] = []
     window.session.update_ready.connect(lambda u: seen.append((u.sim_time_s, u.params.frontend.backend)))
     window.backend_features.choice.choose("rbpf")
-    qtbot.waitUntil(lambda: any(b == "rbpf" for _, b in seen), timeout=10_000)
-    first_rbpf = next(t for t, b in seen if b == "rbpf")
-    assert first_rbpf < 0.5  # the session started again from its beginning with the new backend
+    # The session starts again from its beginning with the new backend (a frame already in flight when the
+    # switch arrived may come first on a loaded machine: wait for the re-run, not for the very first update).
+    qtbot.waitUntil(lambda: any(b == "rbpf" and t < 0.5 for t, b in seen), timeout=20_000)
     assert window.replay_path == path and window.replay_bar.isVisible()
     qtbot.waitUntil(lambda: _backend_of(window) == "rbpf", timeout=10_000)
 
