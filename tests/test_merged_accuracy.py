@@ -1,0 +1,91 @@
+"""Seed 004's findings in the simulator (issue 12): the loop drive under hector and rbpf with each scan.
+
+Each run goes through `slamdesk sim --scan S` (the serial OI link, seed 1), as the table in the
+report does. Marked `accuracy`; a run takes 2-3 minutes on two cores, so the runs of a test go
+two at a time. Only what holds is asserted here; PARTIAL below says what did not.
+"""
+
+from __future__ import annotations
+
+import json
+import re
+from concurrent.futures import ProcessPoolExecutor
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import pytest
+
+from app.cli import main
+from drivers.sim.world import load_world
+
+pytestmark = pytest.mark.accuracy
+
+LOW_BOX = ((2.3, 3.0), (0.2, 0.15))  # resources/worlds/lab.toml: centre, half sizes (0.19 m high)
+TALL_BOX = ((5.2, 0.5), (0.25, 0.2))  # 0.39 m high
+OCCUPIED_BELOW = 89  # map.pgm value of p > 0.65 (occupied_thresh)
+
+# Seed 1, loop drive, ate_rmse_m.slam in m (kinect / laser / merged), measured for issue 12:
+#   lab               hector 0.240 / 0.011 / 0.019   rbpf 0.557 / 0.016 / 0.013
+#   corridor          hector 1.183 / 4.875 / 0.447   rbpf 2.952 / 8.146 / 5.538   <- rbpf: merged worse
+#   featureless-room  hector 3.731 / 0.014 / 0.013   rbpf 1.503 / 0.013 / 0.013
+# PARTIAL: finding (b) fails for corridor + rbpf, so that case is left out below. Finding (a), "merged
+# maps the 0.19 m box", holds in the merged scan itself (tests/core/test_scan_select.py) but not in the
+# backends' grids: the laser's rays, 0.11 m above the box, sweep its cells free from behind and the
+# sides far more often than the Kinect's 57 degrees hit it; only the laser half is asserted here.
+MERGED_NOT_WORSE: list[tuple[str, str]] = [("lab", "hector"), ("lab", "rbpf"), ("corridor", "hector"),
+                                           ("featureless-room", "hector"), ("featureless-room", "rbpf")]
+
+
+def sim(out: Path, world: str, backend: str, scan: str) -> dict[str, Any]:
+    argv = ["sim", "--world", world, "--drive", "loop", "--backend", backend, "--scan", scan, "--seed", "1",
+            "--quiet", "--out", str(out)]
+    assert main(argv) == 0
+    return dict(json.loads((out / "metrics.json").read_text()))
+
+
+def _sim(args: tuple[str, str, str, str]) -> dict[str, Any]:
+    out, world, backend, scan = args
+    return sim(Path(out), world, backend, scan)
+
+
+def runs(root: Path, world: str, backend: str, scans: tuple[str, ...]) -> dict[str, dict[str, Any]]:
+    with ProcessPoolExecutor(max_workers=2) as pool:
+        jobs = [(str(root / scan), world, backend, scan) for scan in scans]
+        return dict(zip(scans, pool.map(_sim, jobs), strict=True))
+
+
+def occupied_cells(out: Path, world: str, box: tuple[tuple[float, float], tuple[float, float]],
+                   margin_m: float = 0.15) -> int:
+    """Occupied cells of map.pgm over a box's footprint (world frame; the map is in the start frame)."""
+    raw = (out / "map.pgm").read_bytes()
+    header = re.match(rb"P5\n(?:#[^\n]*\n)?(\d+) (\d+)\n255\n", raw)
+    assert header is not None
+    width, height = int(header.group(1)), int(header.group(2))
+    image = np.frombuffer(raw[header.end():], dtype=np.uint8).reshape(height, width)[::-1]  # row 0: lowest y
+    meta = (out / "map.yaml").read_text()
+    res = float(re.search(r"resolution: (\S+)", meta).group(1))  # type: ignore[union-attr]
+    ox, oy = (float(v) for v in re.search(r"origin: \[([^,]+), ([^,]+),", meta).groups())  # type: ignore[union-attr]
+    start = load_world(world).start
+    assert start.yaw_rad == 0.0
+    (cx, cy), (hx, hy) = box
+    cx, cy = cx - start.x_m, cy - start.y_m
+    cols = slice(max(0, int((cx - hx - margin_m - ox) / res)), max(0, int((cx + hx + margin_m - ox) / res) + 1))
+    rows = slice(max(0, int((cy - hy - margin_m - oy) / res)), max(0, int((cy + hy + margin_m - oy) / res) + 1))
+    return int(np.sum(image[rows, cols] < OCCUPIED_BELOW))
+
+
+@pytest.mark.timeout(1200)
+@pytest.mark.parametrize("backend", ["hector", "rbpf"])
+def test_the_laser_maps_the_tall_box_and_misses_the_low_one(tmp_path: Path, backend: str) -> None:
+    out = tmp_path / "laser"
+    sim(out, "lab", backend, "laser")
+    assert occupied_cells(out, "lab", TALL_BOX) >= 10
+    assert occupied_cells(out, "lab", LOW_BOX) == 0
+
+
+@pytest.mark.timeout(1200)
+@pytest.mark.parametrize(("world", "backend"), MERGED_NOT_WORSE)
+def test_merged_is_at_most_the_kinect_error(tmp_path: Path, world: str, backend: str) -> None:
+    m = runs(tmp_path, world, backend, ("kinect", "merged"))
+    assert m["merged"]["ate_rmse_m"]["slam"] <= m["kinect"]["ate_rmse_m"]["slam"], m
