@@ -84,6 +84,7 @@ class FrameInput:
     intrinsics: Intrinsics
     truth: Pose2D | None = None
     laser: Scan | None = None  # a laser scan in the laser's frame, on the frames that bring one
+    params: SlamParams | None = None  # new parameters from this frame on (a replay following its recording)
 
 
 def run_stream(inputs: Iterable[FrameInput], params: SlamParams, total: int | None = None,
@@ -94,6 +95,8 @@ def run_stream(inputs: Iterable[FrameInput], params: SlamParams, total: int | No
     state = SlamState()
     record = RunRecord()
     for index, item in enumerate(inputs):
+        if item.params is not None:
+            params = item.params
         state, result = step(state, StepInputs(item.frame, item.odom, item.intrinsics, item.laser), params)
         visible = visible_landmarks(result, camera.hfov_deg, camera.min_range_m, camera.max_range_m)
         record.add(result, item.truth, visible)

@@ -161,3 +161,35 @@ def test_the_session_bench_reports_its_figures() -> None:
     assert figures["record_drop_pct"] == 0.0  # a 120-frame queue cannot fill in one second
     assert 20.0 < figures["session_mb_per_min"] < 250.0
     assert figures["replay_realtime_factor"] > 0 and figures["replay_decode_ms"] > 0
+
+
+def test_a_replay_follows_the_parameter_changes_recorded_live(tmp_path: Path) -> None:
+    """The operator re-tuned mid-run: a replay without overrides applies each change from its frame on."""
+    from app.headless import FrameInput, run_stream, sim_frames
+
+    world, script, before = load_world("lab"), load_drive("square"), SlamParams()
+    after = before.with_value("frontend.landmarks", "spikes").with_value("spikes.slope_diff_rad", 0.6)
+    lab = SimLab(world, 4)
+    session = tmp_path / "retuned.mcap"
+    with SessionRecorder(session, source="simulated lab (seed 4)", app_version="test", params=before,
+                         intrinsics=lab.intrinsics, truth_landmarks_xy_m=world.spike_truth_xy_m) as recorder:
+
+        def frames() -> Any:
+            for index, item in enumerate(sim_frames(lab, script, SECONDS)):
+                switch = index == 45
+                if switch:
+                    recorder.record_params(item.frame.stamp_s, after)
+                recorder.record_frame(item.frame, item.odom, None, None)
+                yield FrameInput(item.frame, item.odom, item.intrinsics, item.truth, params=after if switch else None)
+
+        record, state = run_stream(frames(), before)
+        live = summarise(record, state, 0.0, {}, None)
+    lab.close()
+    followed = replay(session, tmp_path / "followed")
+    assert followed["followed_param_changes"] is True and followed["recorded_param_changes"] == 1
+    assert followed["landmarks"] == live["landmarks"]
+    # An override that changes nothing here (the simulator has a player index, so people are not segmented)
+    # makes the replay use one set throughout: without the recorded change the map differs.
+    one_set = replay(session, tmp_path / "one_set", "--param", "people.max_range_m=4.4")
+    assert one_set["followed_param_changes"] is False
+    assert one_set["landmarks"] != live["landmarks"]

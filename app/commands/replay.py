@@ -59,15 +59,18 @@ def run(args: argparse.Namespace) -> int:
         show = not args.quiet and sys.stderr.isatty()
         progress = _progress_bar(total is not None) if show else None
         start = time.perf_counter()
-        record, state = run_stream(prefetched(_inputs(session, args.start, seen)), params, total, progress)
+        # With no override the replay repeats the live run: each recorded change applies from its frame on.
+        follow = params == session.params and args.start <= 0
+        inputs = _inputs(session, args.start, seen, follow)
+        record, state = run_stream(prefetched(inputs), params, total, progress)
         wall = time.perf_counter() - start
         if progress is not None:
             print(file=sys.stderr)
         summary = summarise(record, state, wall, _extra(args, session, params, seen), session.truth_landmarks_xy_m)
         write_outputs(args.out, record, state, summary)
         print(json.dumps({k: summary[k] for k in SUMMARY_KEYS}))
-        if seen.param_changes_s:
-            # run_stream takes one parameter set; the live run switched sets, so its figures may differ.
+        if seen.param_changes_s and not follow:
+            # The overrides (or a seek) replace the recorded sets: the live run's figures may differ.
             times = ", ".join(f"{t:.2f} s" for t in seen.param_changes_s[:5])
             print(f"slamdesk: warning: {args.session}: the operator changed parameters during the recording (at "
                   f"{times}); this replay used one set throughout", file=sys.stderr)
@@ -89,12 +92,13 @@ class _Seen:
     param_changes_s: list[float] = field(default_factory=list)
 
 
-def _inputs(session: SessionReader, start_s: float, seen: _Seen) -> Iterator[FrameInput]:
+def _inputs(session: SessionReader, start_s: float, seen: _Seen, follow: bool) -> Iterator[FrameInput]:
     try:
         for item in session.frames(start_s):
             if item.params is not None:
                 seen.param_changes_s.append(item.frame.stamp_s - session.start_stamp_s)
-            yield FrameInput(item.frame, item.odom, item.intrinsics, item.truth, item.laser)
+            yield FrameInput(item.frame, item.odom, item.intrinsics, item.truth, item.laser,
+                             item.params if follow else None)
     except SessionDamagedError as error:
         seen.damage = error
 
@@ -117,6 +121,7 @@ def _extra(args: argparse.Namespace, session: SessionReader, params: SlamParams,
         "start_s": args.start, "session_complete": session.complete,
         "session_damage": str(seen.damage) if seen.damage else session.damage,
         "recorded_param_changes": len(seen.param_changes_s),
+        "followed_param_changes": params == session.params and args.start <= 0,
     })
     return extra
 
