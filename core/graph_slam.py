@@ -297,7 +297,7 @@ def graph_view(state: GraphSlamState, hector: HectorParams) -> BackendView:
     report = state.last_report
     return BackendView(
         "graph", m.score if m is not None else math.nan, degeneracy,
-        matched and degeneracy > hector.degenerate_above, matched, state.map_updates,
+        matched and degeneracy > hector.warn_degenerate_above, matched, state.map_updates,
         graph_nodes=frozen_array(np.array(graph.poses)), graph_edges=frozen_array(edges),
         graph_edge_kinds=frozen_array(kinds),
         residual_before=report.chi2_initial if report is not None else math.nan,

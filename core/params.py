@@ -253,7 +253,11 @@ class HectorParams(Section):
     odom_sigma_yaw_rad: float = param(0.01, lo=0.0005, hi=1.0, step=0.0005, unit="rad", label="Turn noise floor")
     odom_sigma_per_rad: float = param(0.3, lo=0.0, hi=2.0, step=0.01, unit="rad/rad", label="Turn noise per rad")
     window_refresh_m: float = param(1.0, lo=0.1, hi=10.0, step=0.1, unit="m", label="Match window refresh")
-    degenerate_above: float = param(0.97, lo=0.0, hi=1.0, step=0.01, unit="", label="Degenerate match warning")
+    degenerate_above: float = param(0.97, lo=0.0, hi=1.0, step=0.01, unit="", label="Degenerate match")
+    # The operator's warning comes earlier than the algorithms give up on a match: looking down the corridor
+    # reads 0.86-0.97 while the pose already drifts, a room with corners 0.1-0.6.
+    warn_degenerate_above: float = param(0.85, lo=0.0, hi=1.0, step=0.01, unit="",
+                                         label="Degenerate match warning")
 
 
 @dataclass(frozen=True, slots=True)

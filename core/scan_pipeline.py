@@ -100,7 +100,7 @@ def backend_view(state: BackendState, params: SlamParams, with_path: bool = True
     score = match.score if match is not None else math.nan
     degeneracy = match.degeneracy if match is not None else 1.0
     matched = match.matched if match is not None else False
-    degenerate = matched and degeneracy > params.hector.degenerate_above
+    degenerate = matched and degeneracy > params.hector.warn_degenerate_above
     if isinstance(state, hector.HectorState):
         return BackendView("hector", score, degeneracy, degenerate, matched, state.map_updates)
     weights = rbpf.normalised_weights([p.log_weight for p in state.particles]) if state.particles else None
