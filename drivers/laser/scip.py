@@ -205,6 +205,8 @@ def _parse_lines(echo: bytes, status: str, body: list[bytes]) -> Message | None:
     match = _SCAN_ECHO.match(echo)
     if match is not None and status in (STATUS_SCAN, STATUS_OK) and body:
         return _parse_scan(echo, status, match, body)
+    if match is not None and status == STATUS_SCAN:
+        return None  # status 99 always carries a scan: its data was cut short (a corrupt byte read as LF LF)
     info: list[tuple[str, str]] = []
     for line in body:
         parsed = _info(line)

@@ -109,6 +109,9 @@ class SerialSocketServer:
 
     def _close_listener(self) -> None:
         if self._listener is not None:
+            # shutdown first, as the Create server does: a close alone can leave it accepting for a moment.
+            with contextlib.suppress(OSError):
+                self._listener.shutdown(socket.SHUT_RDWR)
             self._listener.close()
             self._listener = None
 

@@ -410,6 +410,10 @@ class SimCreateServer:
 
     def _close_listener(self) -> None:
         if self._listener is not None:
+            # shutdown first: a close alone leaves the socket listening while the loop thread still
+            # waits on it, and a client connecting in that moment would be accepted after the unplug.
+            with contextlib.suppress(OSError):
+                self._listener.shutdown(socket.SHUT_RDWR)
             self._listener.close()
             self._listener = None
 
