@@ -112,7 +112,11 @@ def test_no_corrupted_scan_is_ever_yielded(frames: list[tuple[list[int], int, bo
                                           noise: bytes) -> None:
     stream = bytearray(noise)
     intact = []
+    recoverable = 0  # intact frames not right after a corrupt one (a corrupt terminator merges the next in)
+    previous_corrupt = False
     for values, stamp, corrupt, where, flip in frames:
+        recoverable += 0 if corrupt or previous_corrupt else 1
+        previous_corrupt = corrupt
         block = bytearray(scan_block(values, stamp))
         if corrupt:
             # One byte after the echo (which has no checksum; UrgLaser checks it against its request),
@@ -127,5 +131,5 @@ def test_no_corrupted_scan_is_ever_yielded(frames: list[tuple[list[int], int, bo
     for message in got:
         assert isinstance(message, scip.ScanReply)
         assert (message.timestamp_ms, message.values.tolist()) in intact
-    # Every frame after the first intact-looking boundary comes through (the noise may swallow the first).
-    assert len(got) >= len(intact) - 1
+    # Every recoverable frame comes through, except that the noise may swallow the first.
+    assert len(got) >= recoverable - 1
