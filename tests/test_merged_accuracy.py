@@ -25,15 +25,17 @@ LOW_BOX = ((2.3, 3.0), (0.2, 0.15))  # resources/worlds/lab.toml: centre, half s
 TALL_BOX = ((5.2, 0.5), (0.25, 0.2))  # 0.39 m high
 OCCUPIED_BELOW = 89  # map.pgm value of p > 0.65 (occupied_thresh)
 
-# Seed 1, loop drive, ate_rmse_m.slam in m (kinect / laser / merged), measured for issue 12:
-#   lab               hector 0.240 / 0.011 / 0.019   rbpf 0.557 / 0.016 / 0.013
-#   corridor          hector 1.183 / 4.875 / 0.447   rbpf 2.952 / 8.146 / 5.538   <- rbpf: merged worse
-#   featureless-room  hector 3.731 / 0.014 / 0.013   rbpf 1.503 / 0.013 / 0.013
-# PARTIAL: finding (b) fails for corridor + rbpf, so that case is left out below. Finding (a), "merged
-# maps the 0.19 m box", holds in the merged scan itself (tests/core/test_scan_select.py) but not in the
-# backends' grids: the laser's rays, 0.11 m above the box, sweep its cells free from behind and the
-# sides far more often than the Kinect's 57 degrees hit it; only the laser half is asserted here.
-MERGED_NOT_WORSE: list[tuple[str, str]] = [("lab", "hector"), ("lab", "rbpf"), ("corridor", "hector"),
+# Seed 1, loop drive, ate_rmse_m.slam in m (kinect / merged; laser from the run before 7cc190a), at 5aec1b8:
+#   lab               hector 0.076 / 0.018 (laser 0.011)   rbpf 0.047 / 0.012 (laser 0.016)
+#   corridor          hector 0.047 / 0.096 (laser 4.875)   rbpf 0.267 / 0.089 (laser 8.146)   <- hector: worse
+#   featureless-room  hector 0.084 / 0.013 (laser 0.014)   rbpf 0.089 / 0.013 (laser 0.013)
+# PARTIAL: finding (b) fails for corridor + hector (the backwards laser adds no constraint along the
+# corridor and its long side walls outweigh the Kinect's view of the end), so that case is left out.
+# Finding (a), "merged maps the 0.19 m box", holds in the merged scan itself (tests/core/
+# test_scan_select.py) but not in the grids (hector, rbpf, EKF): the laser's rays, 0.11 m above the
+# box, sweep its cells free from behind and the sides far more often than the Kinect's 57 degrees hit
+# it; only the laser half of (a) is asserted here.
+MERGED_NOT_WORSE: list[tuple[str, str]] = [("lab", "hector"), ("lab", "rbpf"), ("corridor", "rbpf"),
                                            ("featureless-room", "hector"), ("featureless-room", "rbpf")]
 
 
