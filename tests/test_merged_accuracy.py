@@ -29,8 +29,8 @@ OCCUPIED_BELOW = 89  # map.pgm value of p > 0.65 (occupied_thresh)
 #   lab               hector 0.076 / 0.018 (laser 0.011)   rbpf 0.047 / 0.012 (laser 0.016)
 #   corridor          hector 0.047 / 0.096 (laser 4.875)   rbpf 0.267 / 0.089 (laser 8.146)   <- hector: worse
 #   featureless-room  hector 0.084 / 0.013 (laser 0.014)   rbpf 0.089 / 0.013 (laser 0.013)
-# PARTIAL: finding (b) fails for corridor + hector (the backwards laser adds no constraint along the
-# corridor and its long side walls outweigh the Kinect's view of the end), so that case is left out.
+# PARTIAL: finding (b) fails for corridor + hector (not investigated; the laser alone is degenerate
+# along the corridor), so that case is left out.
 # Finding (a), "merged maps the 0.19 m box", holds in the merged scan itself (tests/core/
 # test_scan_select.py) but not in the grids (hector, rbpf, EKF): the laser's rays, 0.11 m above the
 # box, sweep its cells free from behind and the sides far more often than the Kinect's 57 degrees hit
