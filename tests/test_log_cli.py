@@ -5,6 +5,7 @@ from __future__ import annotations
 import json
 from pathlib import Path
 
+import numpy as np
 import pytest
 
 from app.cli import main
@@ -53,3 +54,18 @@ def test_bad_input_is_one_line_and_exit_2(tmp_path: Path, capsys: pytest.Capture
     assert main(["log", str(EXCERPT), "--range-m", "6:1", "--out", str(tmp_path / "o")]) == 2
     assert main(["log", str(tmp_path / "missing.clf"), "--out", str(tmp_path / "o")]) == 2
     assert main(["relations", str(EXCERPT), str(EXCERPT)]) == 2
+
+
+@pytest.mark.parametrize("backend", ["hector", "rbpf", "graph"])
+def test_scan_backends_map_a_laser_log(tmp_path: Path, backend: str) -> None:
+    out = tmp_path / backend
+    assert main(["log", str(EXCERPT), "--backend", backend, "--quiet", "--out", str(out)]) == 0
+    metrics = json.loads((out / "metrics.json").read_text())
+    est = np.loadtxt(out / "trajectory_est.tum")
+    odom = np.loadtxt(out / "trajectory_odom.tum")
+    assert metrics["frames"] == est.shape[0] == odom.shape[0] == 131  # one pose per FLASER, at its stamp
+    np.testing.assert_array_equal(est[:, 0], odom[:, 0])  # the log's own stamps, as the EKF run has them
+    pgm = (out / "map.pgm").read_bytes()
+    assert pgm.startswith(b"P5") and (out / "map.yaml").exists()
+    # The scans were matched, not just dead-reckoned: the estimate leaves the odometry's track somewhere.
+    assert float(np.max(np.hypot(est[:, 1] - odom[:, 1], est[:, 2] - odom[:, 2]))) > 0.005

@@ -16,7 +16,7 @@ import math
 import sys
 import time
 from collections import Counter
-from collections.abc import Iterable
+from collections.abc import Iterable, Iterator
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -169,9 +169,9 @@ def _groups(sightings: list[LandmarkSighting]) -> int:
     return len({s.stamp_s for s in sightings})
 
 
-def _run_scans(records: Iterable[LogRecord], params: SlamParams, fov: float | None,
-               window: tuple[float, float] | None, total: int, progress: Any) -> tuple[SlamState, LogRun]:
-    state, run_ = SlamState(), LogRun()
+def laser_steps(records: Iterable[LogRecord], fov: float | None,
+                window: tuple[float, float] | None) -> Iterator[tuple[Scan, OdomDelta, Pose2D]]:
+    """Each scan (cropped if asked) with the odometry since the previous scan and the laser's mount."""
     mount = Pose2D(0.0, 0.0, 0.0)
     odom: OdomDelta | None = None
     for record in records:
@@ -181,15 +181,22 @@ def _run_scans(records: Iterable[LogRecord], params: SlamParams, fov: float | No
             mount = record.pose
         elif isinstance(record, Scan):
             scan = crop_scan(record, fov, window) if fov is not None or window is not None else record
-            t0 = time.perf_counter()
-            state, result = step_scan(state, odom or OdomDelta(scan.stamp_s, 0.0, 0.0, 0.0), scan, mount, params)
+            yield scan, odom or OdomDelta(scan.stamp_s, 0.0, 0.0, 0.0), mount
             odom = None
-            run_.add(result.step, 1e3 * (time.perf_counter() - t0))
-            run_.spikes += int(result.spikes.columns.size)
-            if progress is not None and len(run_.stamps_s) % 50 == 0:
-                progress(len(run_.stamps_s), total)
-            if len(run_.stamps_s) >= total:
-                break
+
+
+def _run_scans(records: Iterable[LogRecord], params: SlamParams, fov: float | None,
+               window: tuple[float, float] | None, total: int, progress: Any) -> tuple[SlamState, LogRun]:
+    state, run_ = SlamState(), LogRun()
+    for scan, delta, mount in laser_steps(records, fov, window):
+        t0 = time.perf_counter()
+        state, result = step_scan(state, delta, scan, mount, params)
+        run_.add(result.step, 1e3 * (time.perf_counter() - t0))
+        run_.spikes += int(result.spikes.columns.size)
+        if progress is not None and len(run_.stamps_s) % 50 == 0:
+            progress(len(run_.stamps_s), total)
+        if len(run_.stamps_s) >= total:
+            break
     return state, run_
 
 
@@ -198,30 +205,20 @@ def run_scan_backend(records: Iterable[LogRecord], params: SlamParams, fov: floa
                      progress: Any) -> tuple[SlamState, LogRun, GridMap | None]:
     """A laser log through hector, rbpf or graph: one pose per scan, stamped with the log's time."""
     run_ = LogRun()
-    mount = Pose2D(0.0, 0.0, 0.0)
-    odom: OdomDelta | None = None
     odom_pose = Pose2D(0.0, 0.0, 0.0)
     backend: BackendState | None = None
-    for record in records:
-        if isinstance(record, OdomDelta):
-            odom = record if odom is None else odom.combined(record)
-        elif isinstance(record, LaserMount):
-            mount = record.pose
-        elif isinstance(record, Scan):
-            scan = crop_scan(record, fov, window) if fov is not None or window is not None else record
-            delta = odom or OdomDelta(scan.stamp_s, 0.0, 0.0, 0.0)
-            t0 = time.perf_counter()
-            backend = backend_step(backend, ScanInput(scan, delta, mount), params)
-            run_.step_ms.append(1e3 * (time.perf_counter() - t0))
-            odom = None
-            odom_pose = odom_pose.compose(delta.as_pose())
-            run_.stamps_s.append(scan.stamp_s)
-            run_.estimate.append(backend_pose(backend))
-            run_.odometry.append(odom_pose)
-            if progress is not None and len(run_.stamps_s) % 50 == 0:
-                progress(len(run_.stamps_s), total)
-            if len(run_.stamps_s) >= total:
-                break
+    for scan, delta, mount in laser_steps(records, fov, window):
+        t0 = time.perf_counter()
+        backend = backend_step(backend, ScanInput(scan, delta, mount), params)
+        run_.step_ms.append(1e3 * (time.perf_counter() - t0))
+        odom_pose = odom_pose.compose(delta.as_pose())
+        run_.stamps_s.append(scan.stamp_s)
+        run_.estimate.append(backend_pose(backend))
+        run_.odometry.append(odom_pose)
+        if progress is not None and len(run_.stamps_s) % 50 == 0:
+            progress(len(run_.stamps_s), total)
+        if len(run_.stamps_s) >= total:
+            break
     return SlamState(), run_, backend_grid(backend) if backend is not None else None
 
 
