@@ -48,7 +48,7 @@ class MapView(QWidget):
         self._make_layers(item)
         self.particle_layer = ParticleLayer(item)
         self.graph_layer = GraphLayer(item)
-        self.quality = QualityLabel(self.plot)  # floats over the map's top-right corner: no layout space taken
+        self.quality = QualityLabel(self.plot)  # floats over the map's bottom-right corner: no layout space taken
         self._quality_text = ""
         self._legend_backend = "ekf"
         self.plot.scene().sigMouseClicked.connect(self._clicked)
@@ -241,7 +241,7 @@ class MapView(QWidget):
         return []
 
     def _place_quality(self) -> None:
-        """Top-right over the map, wrapped onto two lines when the map is too narrow for one."""
+        """Bottom-right over the map, above the x axis (the legend keeps the top), wrapped when narrow."""
         label = self.quality
         label.ensurePolished()  # the warning style is bold: measure with it
         available = max(200, int(0.6 * self.plot.width()))  # the legend keeps the top-left
@@ -250,7 +250,7 @@ class MapView(QWidget):
         label.setWordWrap(natural > available)
         label.setFixedWidth(width)
         label.setFixedHeight(label.heightForWidth(width) if natural > available else label.sizeHint().height())
-        label.move(self.plot.width() - width - 12, 10)
+        label.move(self.plot.width() - width - 12, max(10, self.plot.height() - label.height() - 48))
         label.raise_()
 
     def resizeEvent(self, event: QResizeEvent) -> None:  # noqa: N802 - Qt override

@@ -119,7 +119,7 @@ def test_map_view_shows_the_quality_of_the_result_it_draws(qtbot) -> None:  # ty
     view.show()
     view.draw(model_with(quality(0.9, 0.99, degenerate=True)))
     assert view.quality.isVisible() and DEGENERATE_TEXT in view.quality.text()
-    assert view.quality.x() > view.plot.width() // 3  # over the top-right of the map, not the legend
+    assert view.quality.x() > view.plot.width() // 3  # over the right of the map, clear of the legend
     view.draw(model_with(quality(0.9, 0.1)))
     assert view.quality.state == "good"
     view.draw(model_with(None))
