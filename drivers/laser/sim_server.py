@@ -1,6 +1,6 @@
 """A one-client serial-over-TCP server: the transport shared by the simulated lasers.
 
-The same pattern as drivers/sim/create_server.py: 127.0.0.1 on a port the OS picks
+The same transport as drivers/sim/create_server.py (drivers/sim/one_client_socket.py): 127.0.0.1 on a port the OS picks
 (socket://127.0.0.1:PORT for pyserial), one client at a time like a serial port,
 `unplug()` / `replug()` to pull and plug the cable, and a clock thread that calls
 `_tick()` every `tick_s`. Subclasses implement `_on_bytes` and `_tick` and answer
@@ -9,19 +9,19 @@ with `_send`; one lock guards their state.
 
 from __future__ import annotations
 
-import contextlib
 import logging
-import select
 import socket
 import threading
 import time
 from types import TracebackType
 from typing import Self
 
+from drivers.sim.one_client_socket import OneClientSocket
+
 log = logging.getLogger(__name__)
 
 
-class SerialSocketServer:
+class SerialSocketServer(OneClientSocket):
     name = "simulated device"
 
     def __init__(self, *, port: int = 0, tick_s: float = 0.01) -> None:
@@ -95,68 +95,13 @@ class SerialSocketServer:
     def _tick(self, now_s: float) -> None:  # called with self._lock held
         raise NotImplementedError
 
+    def _on_connect(self) -> None:  # a new client starts afresh
+        self._on_disconnect()
+
     def _on_disconnect(self) -> None:  # called with self._lock held: a new client starts afresh
         """Reset per-connection state (a real device keeps streaming, but nobody listens)."""
 
     # --- transport -------------------------------------------------------
-    def _listen(self) -> None:
-        listener = socket.socket(socket.AF_INET, socket.SOCK_STREAM)
-        listener.setsockopt(socket.SOL_SOCKET, socket.SO_REUSEADDR, 1)
-        listener.bind(("127.0.0.1", self._port))
-        listener.listen(1)
-        self._port = listener.getsockname()[1]
-        self._listener = listener
-
-    def _close_listener(self) -> None:
-        if self._listener is not None:
-            # shutdown first, as the Create server does: a close alone can leave it accepting for a moment.
-            with contextlib.suppress(OSError):
-                self._listener.shutdown(socket.SHUT_RDWR)
-            self._listener.close()
-            self._listener = None
-
-    def _drop_connection(self) -> None:
-        with self._out_lock:
-            conn, self._conn = self._conn, None
-        if conn is not None:
-            with contextlib.suppress(OSError):
-                conn.shutdown(socket.SHUT_RDWR)
-            conn.close()
-
-    def _socket_loop(self) -> None:
-        while not self._closing.is_set():
-            with self._lock:
-                listener, conn = self._listener, self._conn
-            watch = [s for s in (listener, conn) if s is not None]
-            if not watch:
-                self._closing.wait(0.02)
-                continue
-            try:
-                readable, _, _ = select.select(watch, [], [], 0.05)
-            except (OSError, ValueError):
-                continue  # a socket closed under us (unplug); look again
-            for sock in readable:
-                if sock is listener:
-                    self._accept(sock)
-                elif sock is conn:
-                    self._receive(sock)
-
-    def _accept(self, listener: socket.socket) -> None:
-        try:
-            conn, _ = listener.accept()
-        except OSError:
-            return
-        conn.setsockopt(socket.IPPROTO_TCP, socket.TCP_NODELAY, 1)
-        conn.settimeout(0.5)
-        with self._lock:
-            self._drop_connection()  # one client at a time, like a serial port
-            self._on_disconnect()
-            with self._out_lock:
-                self._conn = conn
-        with self._events:
-            self.connections += 1
-            self._events.notify_all()
-
     def _receive(self, conn: socket.socket) -> None:
         try:
             data = conn.recv(4096)

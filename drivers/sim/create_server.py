@@ -38,6 +38,7 @@ from drivers.create.models import STREAM_PERIOD_S, robot_model
 from drivers.create.odometry import CREATE2_M_PER_COUNT, ENCODER_MODULUS
 from drivers.create.packets import members, supported_by
 from drivers.sim.kinematics import OdometryErrorProfile, SimRobotBody
+from drivers.sim.one_client_socket import OneClientSocket
 from drivers.sim.world import World, compile_world, load_world
 
 log = logging.getLogger(__name__)
@@ -102,7 +103,7 @@ class CommandDecoder:
         return 1 + buf[1] if len(buf) >= 2 else None  # Stream, Query List, Script
 
 
-class SimCreateServer:
+class SimCreateServer(OneClientSocket):
     """One simulated Create, served on 127.0.0.1 (port 0: the OS picks) and optionally a pty.
 
     Thread-safe: commands arrive on the I/O threads, the clock (a thread, or the
@@ -400,63 +401,7 @@ class SimCreateServer:
         thread.start()
         self._threads.append(thread)
 
-    def _listen(self) -> None:
-        listener = socket.socket(socket.AF_INET, socket.SOCK_STREAM)
-        listener.setsockopt(socket.SOL_SOCKET, socket.SO_REUSEADDR, 1)
-        listener.bind(("127.0.0.1", self._port))
-        listener.listen(1)
-        self._port = listener.getsockname()[1]
-        self._listener = listener
-
-    def _close_listener(self) -> None:
-        if self._listener is not None:
-            # shutdown first: a close alone leaves the socket listening while the loop thread still
-            # waits on it, and a client connecting in that moment would be accepted after the unplug.
-            with contextlib.suppress(OSError):
-                self._listener.shutdown(socket.SHUT_RDWR)
-            self._listener.close()
-            self._listener = None
-
-    def _drop_connection(self) -> None:
-        with self._out_lock:
-            conn, self._conn = self._conn, None
-        if conn is not None:
-            with contextlib.suppress(OSError):
-                conn.shutdown(socket.SHUT_RDWR)
-            conn.close()
-
-    def _socket_loop(self) -> None:
-        while not self._closing.is_set():
-            with self._lock:
-                listener, conn = self._listener, self._conn
-            watch = [s for s in (listener, conn) if s is not None]
-            if not watch:
-                self._closing.wait(0.02)
-                continue
-            try:
-                readable, _, _ = select.select(watch, [], [], 0.05)
-            except (OSError, ValueError):
-                continue  # a socket closed under us (unplug); look again
-            for sock in readable:
-                if sock is listener:
-                    self._accept(listener)
-                elif sock is conn:
-                    self._receive(conn)
-
-    def _accept(self, listener: socket.socket) -> None:
-        try:
-            conn, _ = listener.accept()
-        except OSError:
-            return
-        conn.setsockopt(socket.IPPROTO_TCP, socket.TCP_NODELAY, 1)
-        conn.settimeout(0.5)
-        with self._lock:
-            self._drop_connection()  # one client at a time, like a serial port
-            with self._out_lock:
-                self._conn = conn
-        with self._events:
-            self.connections += 1
-            self._events.notify_all()
+    def _on_connect(self) -> None:
         log.debug("client connected to the simulated Create")
 
     def _receive(self, conn: socket.socket) -> None:
