@@ -1,8 +1,9 @@
 """Gauss-Newton scan-to-map matching on an interpolated occupancy map (seed 001 Eq. 12-15).
 
-Following Kohlbrecher et al. 2011 (Hector SLAM), the map value M(P) is the
-occupancy probability interpolated bilinearly between the four nearest cell
-centres, so it has a gradient everywhere. A scan's endpoints S_i(xi), moved
+Following Kohlbrecher et al. 2011 (Hector SLAM), the map value M(P) is
+interpolated bilinearly between the four nearest cell centres, so it has a
+gradient everywhere; Hector's value is the occupancy probability, ours the
+occupied evidence (`ProbabilityMap.of` says why). A scan's endpoints S_i(xi), moved
 by the pose xi = (x, y, yaw), should land on occupied cells: the matcher
 minimises sum_i (1 - M(S_i(xi)))^2 with Gauss-Newton steps
 
@@ -37,7 +38,7 @@ FloatArray = NDArray[np.float64]
 
 @dataclass(frozen=True, slots=True)
 class ProbabilityMap:
-    """Occupancy probabilities of a grid, ready for interpolation (computed once per map change)."""
+    """A grid's map values for matching, in [0, 1], ready for interpolation (computed once per map change)."""
 
     values: NDArray[np.float64]  # (rows, cols), rows along y
     resolution_m: float
