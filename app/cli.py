@@ -18,6 +18,7 @@ COMMANDS: dict[str, tuple[str, str]] = {
     "bench": ("app.commands.bench", "per-stage timings (median ms) as one JSON object"),
     "sim-robot": ("app.commands.sim_robot", "serve a simulated Create on a serial URL"),
     "sim-laser": ("app.commands.sim_laser", "serve a simulated Hokuyo URG or RPLIDAR A1 on a serial URL"),
+    "sim-log": ("app.commands.sim_log", "write a simulated CARMEN laser log with its ground truth and relations"),
     "drive": ("app.commands.drive", "drive a robot a set distance or angle and print its odometry"),
     "replay": ("app.commands.replay", "headless run over a recorded session (.mcap)"),
     "info": ("app.commands.info", "duration, topics, message counts and parameters of a session"),
