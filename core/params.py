@@ -161,6 +161,13 @@ class GridParams(Section):
                                        label="Free space cleared by no-return beams")
     beam_step: int = param(4, lo=1, hi=16, step=1, unit="beams", label="Free-space beam decimation")
     every_frames: int = param(5, lo=1, hi=30, step=1, unit="frames", label="Grid update every")
+    # With the merged scan the scan backends keep a Kinect-only layer for obstacles below the laser
+    # (core/low_obstacle_layer.py); it takes a Kinect scan each time the robot moved or turned this much.
+    low_obstacles: str = choice("on", options=("on", "off"), label="Low-obstacle layer (merged scan)")
+    low_layer_update_distance_m: float = param(0.1, lo=0.0, hi=5.0, step=0.05, unit="m",
+                                               label="Low-obstacle layer update distance")
+    low_layer_update_angle_rad: float = param(0.1, lo=0.0, hi=3.2, step=0.05, unit="rad",
+                                              label="Low-obstacle layer update angle")
 
 
 PEOPLE_METHODS = ("auto", "sdk", "segment", "off")

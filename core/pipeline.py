@@ -35,6 +35,7 @@ from core.landmark_map import (
 )
 from core.line_association import associate_lines, line_measurement
 from core.lines import Lines, extract_lines
+from core.low_obstacle_layer import LowObstacleLayer
 from core.params import SlamParams
 from core.people import PeopleModel, PersonBlob, resolve_method, segment_people
 from core.records import DepthFrame, Intrinsics, Landmark, LineLandmark, OdomDelta, Pose2D, Scan, frozen_array
@@ -64,6 +65,8 @@ class SlamState:
     scan_backend: BackendState | None = None  # hector / rbpf state when one of them is the backend
     # Odometry since the last scan the backend matched, on frames without a laser scan (frontend.scan laser/merged)
     pending_odom: OdomDelta | None = None
+    # The scan backends' Kinect-only layer for obstacles below the laser (frontend.scan merged)
+    low_obstacles: LowObstacleLayer | None = None
 
     @property
     def pose(self) -> Pose2D:

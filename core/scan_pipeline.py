@@ -15,13 +15,14 @@ from typing import TYPE_CHECKING
 import numpy as np
 from numpy.typing import NDArray
 
-from core import graph_slam, hector, rbpf
+from core import graph_slam, hector, low_obstacle_layer, rbpf
 from core.backend_view import BackendView
 from core.depth import band_scan, blank, slice_row
 from core.grid import GridMap
+from core.low_obstacle_layer import LowObstacleLayer
 from core.params import SlamParams
-from core.records import OdomDelta, Pose2D, frozen_array
-from core.scan_select import select_scan
+from core.records import OdomDelta, Pose2D, Scan, frozen_array
+from core.scan_select import kinect_mount, select_scan
 
 if TYPE_CHECKING:
     from core.pipeline import SlamState, StepInputs, StepResult
@@ -72,6 +73,31 @@ def backend_grid(state: BackendState) -> GridMap | None:
     if isinstance(state, graph_slam.GraphSlamState):
         return state.finest()
     return state.finest() if isinstance(state, hector.HectorState) else rbpf.best_grid(state)
+
+
+def uses_low_layer(params: SlamParams) -> bool:
+    """Whether the Kinect-only low-obstacle layer is kept: the merged scan, on hector or rbpf.
+
+    The graph backend's map is rebuilt from its keyframes at their optimised poses; a layer
+    kept along the live pose would not follow it, so the graph reports its own map alone.
+    """
+    return (params.frontend.scan == "merged" and params.grid.low_obstacles == "on"
+            and params.frontend.backend in ("hector", "rbpf"))
+
+
+def low_layer_step(layer: LowObstacleLayer | None, kinect: Scan | None, backend: BackendState,
+                   params: SlamParams) -> LowObstacleLayer | None:
+    """The low-obstacle layer after a backend step: the Kinect scan at the backend's new pose (or None when unused)."""
+    if kinect is None or not uses_low_layer(params):
+        return None
+    return low_obstacle_layer.update(layer, kinect, backend_pose(backend), kinect_mount(params.laser), params.grid,
+                                     params.hector.max_range_m)
+
+
+def reported_grid(state: BackendState, low: LowObstacleLayer | None) -> GridMap | None:
+    """The grid a backend reports: its own map, or with a low-obstacle layer their cell-wise maximum."""
+    own = backend_grid(state)
+    return own if low is None else low_obstacle_layer.combined(own, low.to_grid())
 
 
 def backend_covariance(state: BackendState) -> NDArray[np.float64]:
@@ -137,16 +163,19 @@ def scan_step(state: SlamState, inputs: StepInputs, params: SlamParams) -> tuple
     clock.lap("band_ms")
     carried = odom if state.pending_odom is None else state.pending_odom.combined(odom)
     pending: OdomDelta | None = carried
-    backend, grid = previous, state.grid
+    backend, grid, low = previous, state.grid, state.low_obstacles
     if chosen is not None:
         backend = backend_step(previous, hector.ScanInput(chosen.scan, carried, chosen.mount), params)
         pending = None
         clock.lap(f"{params.frontend.backend}_ms")
-        if previous is None or type(previous) is not type(backend) or map_version(previous) != map_version(backend):
-            grid = backend_grid(backend)
+        fresh = previous is None or type(previous) is not type(backend)
+        low = low_layer_step(None if fresh else low, kinect, backend, params)
+        if (previous is None or type(previous) is not type(backend) or map_version(previous) != map_version(backend)
+                or low is not state.low_obstacles):
+            grid = reported_grid(backend, low)
         clock.lap("grid_update_ms")
-    grown = replace(state, scan_backend=backend, grid=grid, people=people_model, odom_pose=odom_pose,
-                    frame_index=state.frame_index + 1, pending_odom=pending,
+    grown = replace(state, scan_backend=backend, grid=grid, low_obstacles=low, people=people_model,
+                    odom_pose=odom_pose, frame_index=state.frame_index + 1, pending_odom=pending,
                     travel_m=state.travel_m + math.hypot(odom.dx_m, odom.dy_m),
                     turn_deg=state.turn_deg + abs(math.degrees(odom.dyaw_rad)))
     result = StepResult(

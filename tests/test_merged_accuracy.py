@@ -79,11 +79,14 @@ def occupied_cells(out: Path, world: str, box: tuple[tuple[float, float], tuple[
 
 @pytest.mark.timeout(1200)
 @pytest.mark.parametrize("backend", ["hector", "rbpf"])
-def test_the_laser_maps_the_tall_box_and_misses_the_low_one(tmp_path: Path, backend: str) -> None:
-    out = tmp_path / "laser"
-    sim(out, "lab", backend, "laser")
-    assert occupied_cells(out, "lab", TALL_BOX) >= 10
-    assert occupied_cells(out, "lab", LOW_BOX) == 0
+def test_merged_maps_the_low_box_which_the_laser_misses(tmp_path: Path, backend: str) -> None:
+    runs(tmp_path, "lab", backend, ("laser", "merged"))
+    laser, merged = tmp_path / "laser", tmp_path / "merged"
+    assert occupied_cells(laser, "lab", TALL_BOX) >= 10
+    assert occupied_cells(laser, "lab", LOW_BOX) == 0
+    # the Kinect-only low-obstacle layer (core/low_obstacle_layer.py); without it merged maps 0 cells here
+    assert occupied_cells(merged, "lab", LOW_BOX) >= 8
+    assert occupied_cells(merged, "lab", TALL_BOX) >= 10
 
 
 @pytest.mark.timeout(1200)
