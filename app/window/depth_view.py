@@ -4,6 +4,9 @@ Humans are magenta and bad or reflective data (no reading) a flat grey, both
 far from any colour of the depth map, as in seed 000 Fig. 5. The image is
 shown as an 8-bit indexed image through a 256-entry palette, pushed with
 setImage(autoLevels=False); the mask toggles only change the palette.
+
+A source without depth (a laser log) gets a plain placeholder instead of the
+image (`show_no_depth`); a result with an empty depth image shows it too.
 """
 
 from __future__ import annotations
@@ -13,9 +16,11 @@ import functools
 import numpy as np
 import pyqtgraph as pg
 from numpy.typing import NDArray
+from PySide6.QtCore import Qt
 from PySide6.QtWidgets import QCheckBox, QHBoxLayout, QLabel, QVBoxLayout, QWidget
 
 from core.depth import Blanked
+from core.log_step import has_depth
 
 DEPTH_RANGE_M = (0.5, 4.5)
 HUMAN_RGBA = (255, 0, 255, 255)
@@ -98,6 +103,11 @@ class DepthView(QWidget):
         self._update_palette()
         self.show_slice.toggled.connect(self.slice_line.setVisible)
         self.counts = QLabel("")
+        self.placeholder = QLabel("No depth image")
+        self.placeholder.setAlignment(Qt.AlignmentFlag.AlignCenter)
+        self.placeholder.setWordWrap(True)
+        self.placeholder.setStyleSheet("color: #b0b0b0; background: #202020; font-size: 13pt; padding: 12px;")
+        self.placeholder.hide()
         self._build_layout()
         self._shape: tuple[int, ...] = ()
 
@@ -110,13 +120,38 @@ class DepthView(QWidget):
         layout.setContentsMargins(2, 2, 2, 2)
         layout.addLayout(toggles)
         layout.addWidget(self.plot, 1)
+        layout.addWidget(self.placeholder, 1)
         layout.addWidget(self.counts)
+        self._toggles = (self.show_human, self.show_bad, self.show_slice)
+
+    def show_no_depth(self, text: str) -> None:
+        """The source has no depth image: say so where the image would be."""
+        self.placeholder.setText(text)
+        if self.placeholder.isHidden():
+            self.plot.hide()
+            for box in self._toggles:
+                box.hide()
+            self.counts.setText("")
+            self.placeholder.show()
+
+    def show_depth(self) -> None:
+        """Back to the image (a source with depth)."""
+        if not self.placeholder.isHidden():
+            self.placeholder.hide()
+            self.plot.show()
+            for box in self._toggles:
+                box.show()
 
     def _update_palette(self) -> None:
         self.image.setLookupTable(palette(self.show_human.isChecked(), self.show_bad.isChecked()))
         self.image.setLevels((0, 255))
 
     def draw(self, blanked: Blanked, slice_row: int) -> None:
+        if not has_depth(blanked):
+            if self.placeholder.isHidden():
+                self.show_no_depth("No depth image in this frame")
+            return
+        self.show_depth()
         index = indexed(blanked)
         self.image.setImage(index, autoLevels=False, levels=(0, 255))
         if blanked.depth_mm.shape != self._shape:  # first frame or a new camera: frame it once

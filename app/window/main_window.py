@@ -23,6 +23,8 @@ from app.window.connect_dialog import ConnectChoice
 from app.window.depth_view import DepthView
 from app.window.keys import TeleopKeys
 from app.window.log_bridge import QtLogHandler
+from app.window.log_replay import LogReplay
+from app.window.log_source import is_session
 from app.window.map_view import MapView
 from app.window.model import SessionModel
 from app.window.param_panel import ParamPanel
@@ -81,6 +83,7 @@ class MainWindow(QMainWindow):
         self.estop_button = build_toolbar(self)
         self._wire()
         self.backend_features = BackendFeatures(self)  # backend choice, loop closures, g2o export
+        self.log_replay = LogReplay(self)  # File > Open log: laser logs replayed like sessions
         self.redrawer = Redrawer(self.model, {"depth": self._draw_depth, "slice": self._draw_slice,
                                               "map": self._draw_map}, self)
         self.redrawer.redrawn.connect(self.redrawn)
@@ -161,8 +164,15 @@ class MainWindow(QMainWindow):
         return True
 
     def open_session(self, path: Path) -> None:
-        """Replay a recorded session from its start with the current parameters (also: re-run)."""
-        self._open(lambda: ReplaySource(path), None, replay=path)
+        """Replay a recorded session from its start with the current parameters (also: re-run); a log opens as one."""
+        if not is_session(path):
+            self.log_replay.open_log(path)
+            return
+        self.open_replay(lambda: ReplaySource(path), path)
+
+    def open_replay(self, factory: SourceFactory, path: Path) -> None:
+        """Replay the source `factory` opens (a session or a log) from its start, with the replay bar."""
+        self._open(factory, None, replay=path)
         self.replay_bar.start()
         self.session.send_speed(float(self.replay_bar.speed.currentData()))
 
@@ -203,7 +213,7 @@ class MainWindow(QMainWindow):
             self.status.set_warning(f"recording failed: {status.error}")
 
     def rerun(self) -> None:
-        if self.replay_path is not None:
+        if self.replay_path is not None and not self.log_replay.rerun():
             self.open_session(self.replay_path)
 
     def _on_restarted(self) -> None:

@@ -2,6 +2,7 @@
 
 When the result carries a merged Kinect + laser scan (`scan_source` per beam),
 the scan is drawn coloured by the sensor each beam came from instead.
+A laser log (`set_scan_view`) has no depth slice: its laser scan is the slice.
 
 Forward (x) points up and left (y) points left, as the operator sees the depth
 image, so the slice and the image match left for left.
@@ -89,13 +90,18 @@ class SlicePlot(QWidget):
         layout.addLayout(toggles)
         layout.addWidget(self.plot, 1)
         self._fov_for: Intrinsics | None = None
+        self._scan_view = False  # the view is framed for a laser log's scan (set_scan_view)
         self._band_for: Scan | None = None
         self._merged_for: Scan | None = None
         self._merged_shown = False
 
     def set_field_of_view(self, intrinsics: Intrinsics, range_m: float = 4.5) -> None:
-        if intrinsics == self._fov_for:
+        if intrinsics == self._fov_for and not self._scan_view:
             return
+        if self._scan_view:  # back from a log: the Kinect's framing
+            self._scan_view = False
+            self._rename(self.points, "slice")
+            self.plot.getPlotItem().setRange(xRange=(-2.5, 2.5), yRange=(-0.3, 4.5))
         lateral = column_lateral(intrinsics)
         angles = [math.atan(lateral[0]), math.atan(lateral[-1])]
         arc = np.linspace(angles[0], angles[1], 30)
@@ -103,6 +109,23 @@ class SlicePlot(QWidget):
         y = np.concatenate([[0.0], range_m * np.sin(arc), [0.0]])
         self.fov.setData(y, x)
         self._fov_for = intrinsics
+
+    def set_scan_view(self, angle_min_rad: float, angle_max_rad: float, range_m: float) -> None:
+        """A laser's field of view (laser frame) instead of the camera's, framed to `range_m` all round."""
+        arc = np.linspace(angle_min_rad, angle_max_rad, 60)
+        x = np.concatenate([[0.0], range_m * np.cos(arc), [0.0]])
+        y = np.concatenate([[0.0], range_m * np.sin(arc), [0.0]])
+        self.fov.setData(y, x)
+        self._fov_for = None
+        self._scan_view = True
+        self._rename(self.points, "laser scan")
+        back = -range_m if angle_max_rad - angle_min_rad > math.pi else -0.1 * range_m
+        self.plot.getPlotItem().setRange(xRange=(-range_m, range_m), yRange=(back, range_m))
+
+    def _rename(self, item: pg.GraphicsObject, text: str) -> None:
+        label = self._legend.getLabel(item)
+        if label is not None:
+            label.setText(text)
 
     def draw(self, sliced: SlicePoints, found: Spikes, lines: Lines | None = None, scan: Scan | None = None,
              scan_source: NDArray[np.uint8] | None = None) -> None:

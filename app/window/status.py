@@ -5,7 +5,7 @@ from __future__ import annotations
 import math
 import time
 
-from PySide6.QtWidgets import QLabel, QStatusBar, QWidget
+from PySide6.QtWidgets import QLabel, QSizePolicy, QStatusBar, QWidget
 
 from app.window.records import FrameUpdate, Link
 
@@ -38,6 +38,8 @@ class StatusBar(QStatusBar):
         self.command = QLabel("v 0.00 ω 0.00")
         self.warning = QLabel("")
         self.warning.setStyleSheet("color: #d08000;")
+        # A long warning is cut off (the whole text is its tooltip and in View > Log), never widens the window.
+        self.warning.setSizePolicy(QSizePolicy.Policy.Ignored, QSizePolicy.Policy.Preferred)
         widths = ((self.rate, 190), (self.step_time, 100), (self.landmarks, 170), (self.people, 150),
                   (self.command, 300))
         for label, width in widths:
@@ -58,6 +60,7 @@ class StatusBar(QStatusBar):
 
     def set_warning(self, text: str) -> None:
         self.warning.setText(f"⚠ {time.strftime('%H:%M:%S')} {text}")
+        self.warning.setToolTip(text)
         self.warning.setToolTip(text)
 
     def show_update(self, update: FrameUpdate, gui_fps: float, force: bool = False) -> None:

@@ -24,9 +24,11 @@ from app.window.graph_commands import (
     graph_for_export,
     refreshed_result,
 )
+from app.window.log_source import LogTick
 from app.window.recording import RecordingStatus, RecordingTap
 from app.window.records import FrameUpdate, Link, SourceInfo
 from app.window.source import FrameSource
+from core.log_step import log_step
 from core.params import SlamParams
 from core.pipeline import SlamState, StepInputs, step
 from core.records import Intrinsics
@@ -75,6 +77,7 @@ class SlamWorker(QObject):
         self._last_tick_wall = 0.0
         self._rate_hz = 0.0
         self._last_update: FrameUpdate | None = None
+        self._speed = 1.0  # replay speed; a log's source paces each tick by its own clock (`_pace`)
 
     # --- slots, all run in the worker thread -------------------------------------------
     @Slot()
@@ -192,6 +195,7 @@ class SlamWorker(QObject):
         """Replay speed: frames every frame period / speed; infinity means as fast as possible."""
         if self._timer is None or self._source is None or speed <= 0:
             return
+        self._speed = speed
         interval = 0 if math.isinf(speed) else round(1000.0 * self._source.frame_dt_s / speed)
         self._timer.setInterval(interval)
 
@@ -250,10 +254,14 @@ class SlamWorker(QObject):
             return
         command = self.effective_command()
         params = self._params
+        started = time.perf_counter()
         try:
             tick = source.tick(*command)
             laser = getattr(tick, "laser", None)  # a simulated laser's or a replayed session's /scan
-            self._state, result = step(self._state, StepInputs(tick.frame, tick.odom, intrinsics, laser), params)
+            if isinstance(tick, LogTick) and laser is not None:  # a laser log: no depth image
+                self._state, result = log_step(self._state, tick.odom, laser, tick.mount, params)
+            else:
+                self._state, result = step(self._state, StepInputs(tick.frame, tick.odom, intrinsics, laser), params)
             if self._tap is not None:
                 self._tap.record(tick, command, params)
         except EOFError:  # the end of a replayed session: not an error
@@ -268,11 +276,20 @@ class SlamWorker(QObject):
         update = FrameUpdate(result, tick.truth, command, params, self._sim_time_s, self._rate_hz)
         self._last_update = update
         self.update_ready.emit(update)
+        self._pace(started)
         if self._stop_at_s is not None and self._sim_time_s >= self._stop_at_s - 1e-9:
             if self._timer is not None:
                 self._timer.stop()
             source.stop()
             self.run_complete.emit()
+
+    def _pace(self, started: float) -> None:
+        """A source with its own clock (a log) says when its next item is due; the timer waits for it."""
+        gap = getattr(self._source, "next_gap_s", None)
+        if gap is None or self._timer is None or not self._timer.isActive():
+            return
+        wait_s = 0.0 if math.isinf(self._speed) else gap / self._speed - (time.perf_counter() - started)
+        self._timer.setInterval(max(0, round(1000.0 * wait_s)))
 
     def _end_of_session(self) -> None:
         if self._timer is not None:
