@@ -109,44 +109,51 @@ def interpolate(pmap: ProbabilityMap, xy: FloatArray) -> tuple[FloatArray, Float
     Points outside the map (or within half a cell of its edge) read 0, as
     unknown cells do, with zero gradient, so they neither pull nor push.
     """
-    values = pmap.values
-    rows, cols = values.shape
-    u = (xy[:, 0] - pmap.origin_x_m) * (1.0 / pmap.resolution_m) - 0.5  # continuous column, centres at integers
-    v = (xy[:, 1] - pmap.origin_y_m) * (1.0 / pmap.resolution_m) - 0.5
-    c0 = np.floor(u)
-    r0 = np.floor(v)
-    inside = (c0 >= 0) & (c0 < cols - 1) & (r0 >= 0) & (r0 < rows - 1)
+    m, gx, gy = _bilinear(pmap, xy[:, 0], xy[:, 1])
+    return m, np.column_stack((gx, gy))
+
+
+def _bilinear(pmap: ProbabilityMap, x: FloatArray, y: FloatArray) -> tuple[FloatArray, FloatArray, FloatArray]:
+    """Value and gradient (x, y) of the map at points; written for few numpy calls (it is the matcher's loop)."""
+    inv = 1.0 / pmap.resolution_m
+    u = (x - pmap.origin_x_m) * inv - 0.5  # continuous column, cell centres at integers
+    v = (y - pmap.origin_y_m) * inv - 0.5
+    c0, r0 = np.floor(u), np.floor(v)
     du, dv = u - c0, v - r0
-    flat = np.where(inside, r0 * cols + c0, 0).astype(np.intp)
-    table = values.ravel()
+    rows, cols = pmap.values.shape
+    outside = (c0 < 0) | (c0 >= cols - 1) | (r0 < 0) | (r0 >= rows - 1)
+    flat = (r0 * cols + c0).astype(np.intp)
+    flat[outside] = 0
+    table = pmap.values.ravel()
     m00, m01 = table[flat], table[flat + 1]
     m10, m11 = table[flat + cols], table[flat + cols + 1]
-    top, bottom = m11 - m10, m01 - m00
-    m = dv * (m10 + du * top) + (1 - dv) * (m00 + du * bottom)
-    dm_du = dv * top + (1 - dv) * bottom
-    dm_dv = du * (m11 - m01) + (1 - du) * (m10 - m00)
-    scale = np.where(inside, 1.0 / pmap.resolution_m, 0.0)
-    grad = np.column_stack((dm_du * scale, dm_dv * scale))
-    return np.where(inside, m, 0.0), grad
-
-
-def point_jacobian(points: FloatArray, yaw_rad: float) -> FloatArray:
-    """dS_i/dxi for each point: (N, 2, 3)."""
-    c, s = math.cos(yaw_rad), math.sin(yaw_rad)
-    n = points.shape[0]
-    jac = np.zeros((n, 2, 3))
-    jac[:, 0, 0] = 1.0
-    jac[:, 1, 1] = 1.0
-    jac[:, 0, 2] = -s * points[:, 0] - c * points[:, 1]
-    jac[:, 1, 2] = c * points[:, 0] - s * points[:, 1]
-    return jac
+    bottom, left = m01 - m00, m10 - m00
+    twist = m11 - m01 - left  # m11 - m10 - m01 + m00
+    m = m00 + du * bottom + dv * (left + du * twist)
+    gx = (bottom + dv * twist) * inv
+    gy = (left + du * twist) * inv
+    m[outside] = 0.0
+    gx[outside] = 0.0
+    gy[outside] = 0.0
+    return m, gx, gy
 
 
 def residuals_and_jacobian(pmap: ProbabilityMap, points: FloatArray,
                            pose: FloatArray) -> tuple[FloatArray, FloatArray]:
-    """r_i = 1 - M(S_i(xi)) and dr_i/dxi, (N,) and (N, 3)."""
-    m, grad = interpolate(pmap, transform(points, pose))
-    jac = -np.einsum("nk,nkj->nj", grad, point_jacobian(points, float(pose[2])))
+    """r_i = 1 - M(S_i(xi)) and dr_i/dxi, (N,) and (N, 3).
+
+    With S_i = R(yaw) p_i + t, dS_i/dt is the identity and dS_i/dyaw = (-ry, rx) for the
+    rotated point (rx, ry), so dr/dxi = -(gx, gy, gy rx - gx ry).
+    """
+    c, s = math.cos(pose[2]), math.sin(pose[2])
+    px, py = points[:, 0], points[:, 1]
+    rx = c * px - s * py
+    ry = s * px + c * py
+    m, gx, gy = _bilinear(pmap, rx + pose[0], ry + pose[1])
+    jac = np.empty((px.shape[0], 3))
+    jac[:, 0] = -gx
+    jac[:, 1] = -gy
+    jac[:, 2] = gx * ry - gy * rx
     return 1.0 - m, jac
 
 
@@ -217,7 +224,8 @@ def _refine(pmap: ProbabilityMap, points: FloatArray, xi: FloatArray, options: M
 
 def _cost(pmap: ProbabilityMap, points: FloatArray, xi: FloatArray, options: MatchOptions,
           prior: PosePrior | None) -> float:
-    m, _ = interpolate(pmap, transform(points, xi))
+    xy = transform(points, xi)
+    m, _, _ = _bilinear(pmap, xy[:, 0], xy[:, 1])
     r = 1.0 - m
     return float(r @ r) / options.residual_sigma**2 + _prior_cost(xi, prior)
 
