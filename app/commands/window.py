@@ -34,6 +34,8 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--model", choices=("create1", "create2"), default="create2", help="the Create's model")
     parser.add_argument("--session", type=Path, default=None, metavar="FILE.mcap",
                         help="open a recorded session for replay (what double-clicking a .mcap file does)")
+    parser.add_argument("--log", type=Path, default=None, metavar="PATH",
+                        help="open a laser log for replay (CARMEN .clf/.clf.bz2, Mines .dat, DP-SLAM .log)")
 
 
 def run(args: argparse.Namespace) -> int:
@@ -61,10 +63,13 @@ def run(args: argparse.Namespace) -> int:
     from app.window.main_window import MainWindow
 
     window = MainWindow(QSettings(), params, args.tick_ms)
-    if args.session is not None:
-        if not args.session.is_file():
-            raise ValueError(f"{args.session}: no such session file")
-        window.open_session(args.session)
+    if args.session is not None and args.log is not None:
+        raise ValueError("--session and --log: open one recording at a time")
+    if args.session is not None or args.log is not None:
+        replay = args.session if args.session is not None else args.log
+        if not replay.is_file():
+            raise ValueError(f"{replay}: no such {'session' if args.session is not None else 'log'} file")
+        window.open_session(replay)  # a session (.mcap) replays as one; anything else is read as a log
     elif args.kinect != "sim":
         if not args.port:
             raise ValueError(f"--kinect {args.kinect} needs --port (the Create's serial port)")

@@ -53,15 +53,16 @@ NONE = "(none)"
 class SweepSource:
     """What the sweep runs on: the simulated world the window shows, or the session it replays."""
 
-    kind: str  # "sim" | "session"
+    kind: str  # "sim" | "session" | "log"
     world: str = "lab"
     seed: int = 1
     drive: str = "loop"
     path: str = ""
 
     def describe(self) -> str:
-        return f"session {Path(self.path).name}" if self.kind == "session" else \
-            f"simulated {self.world}, seed {self.seed}, {self.drive} drive"
+        if self.kind in ("session", "log"):
+            return f"{self.kind} {Path(self.path).name}"
+        return f"simulated {self.world}, seed {self.seed}, {self.drive} drive"
 
 
 class SweepThread(QThread):
@@ -248,8 +249,8 @@ class SweepDialog(QDialog):
     def spec_tree(self) -> dict[str, Any]:
         """The sweep as a SPEC.toml tree: validated by the same code as `slamdesk sweep`."""
         grid = {p.dotted(): p.grid_entry() for p in (self.first, self.second) if p.dotted() is not None}
-        if self.source.kind == "session":
-            item: dict[str, Any] = {"kind": "session", "path": self.source.path}
+        if self.source.kind in ("session", "log"):
+            item: dict[str, Any] = {"kind": self.source.kind, "path": self.source.path}
         else:
             item = {"kind": "sim", "world": self.source.world, "drive": self.source.drive,
                     "seconds": self.seconds.value(), "seeds": [self.source.seed]}
@@ -365,7 +366,9 @@ def open_sweep_dialog(window: MainWindow) -> SweepDialog:
     if dialog is not None:
         dialog.deleteLater()
     choice = window.last_choice()
-    source = SweepSource("session", path=str(window.replay_path)) if window.replay_path is not None else \
+    replay = window.replay_path
+    kind = "log" if window.log_replay.active else "session"  # a laser log sweeps through `slamdesk log`
+    source = SweepSource(kind, path=str(replay)) if replay is not None else \
         SweepSource("sim", world=choice.world, seed=choice.seed)
     dialog = SweepDialog(window.params.params, source, parent=window)
     dialog.best_params.connect(window.params.apply)

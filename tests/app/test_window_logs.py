@@ -8,8 +8,11 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+from app.cli import main
+from app.sweep.spec import parse_spec
 from app.window.log_source import EndOfLogError, LogData, LogSource, load_log, read_replay
 from app.window.main_window import MainWindow
+from app.window.sweep_dialog import open_sweep_dialog
 from drivers.logs.carmen import CarmenReader
 
 EXCERPT = Path(__file__).resolve().parents[1] / "data" / "intel_excerpt.clf"
@@ -28,7 +31,7 @@ def _open(qtbot, window: MainWindow, path: Path) -> None:  # type: ignore[no-unt
         window.open_session(path)  # not an .mcap: it opens as a log
 
 
-def test_a_log_replays_to_its_end_with_one_pose_per_scan(qtbot, make_window) -> None:  # type: ignore[no-untyped-def]
+def test_a_log_replays_to_its_end_with_one_pose_per_scan(qtbot, make_window, tmp_path: Path) -> None:  # type: ignore[no-untyped-def]
     window = make_window()  # on the simulated lab, EKF: the log switches to a scan backend
     window.replay_bar.speed.setCurrentIndex(window.replay_bar.speed.count() - 1)  # as fast as possible
     with qtbot.waitSignal(window.session.run_complete, timeout=60_000):
@@ -52,6 +55,11 @@ def test_a_log_replays_to_its_end_with_one_pose_per_scan(qtbot, make_window) -> 
     assert window.status.source.text().startswith("Source: log intel_excerpt.clf (carmen, 131 scans")
     x, _ = window.slice_plot.points.getData()
     assert x is not None and np.count_nonzero(np.isfinite(x)) > 100  # the laser scan is the slice
+    with qtbot.waitSignal(window.exported, timeout=20_000):
+        assert window.export_to(tmp_path / "window")
+    assert main(["log", str(EXCERPT), "--backend", "hector", "--quiet", "--out", str(tmp_path / "cli")]) == 0
+    for name in ("trajectory_est.tum", "trajectory_odom.tum"):  # the window and the command line agree
+        assert (tmp_path / "window" / name).read_text() == (tmp_path / "cli" / name).read_text()
 
 
 def test_seek_and_a_backend_switch_rerun_the_log(qtbot, make_window) -> None:  # type: ignore[no-untyped-def]
@@ -72,6 +80,11 @@ def test_seek_and_a_backend_switch_rerun_the_log(qtbot, make_window) -> None:  #
     latest = window.model.latest
     assert latest is not None and latest.result.backend is None and latest.params.frontend.backend == "ekf"
     assert window.replay_path == EXCERPT
+    assert "spikes from the laser scan" in window.status.warning.toolTip()  # the EKF on a log says what it maps
+    dialog = open_sweep_dialog(window)  # Tools > Sweep on the log runs `slamdesk log`
+    spec = parse_spec(dialog.spec_tree(), EXCERPT.parent)
+    assert dialog.source.kind == "log" and spec.inputs[0].kind == "log" and spec.inputs[0].path == str(EXCERPT)
+    dialog.close()
 
 
 def test_a_malformed_log_is_a_message_and_the_window_keeps_its_source(  # type: ignore[no-untyped-def]
