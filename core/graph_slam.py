@@ -61,6 +61,8 @@ class GraphSlamState:
     graph: PoseGraph = field(default_factory=lambda: PoseGraph(np.zeros((0, 3))))
     keyframes: tuple[Keyframe, ...] = ()
     anchor: Pose2D = ORIGIN  # the tracker's pose at the newest keyframe, in the tracker's frame
+    anchored: Pose2D = ORIGIN  # the newest keyframe's graph pose when the tracker last agreed with the graph
+    submap_start: int = 0  # the first keyframe in the tracker's map
     display: TiledGrid | None = None  # every keyframe scan, at the poses in `mapped`
     mapped: FloatArray = field(default_factory=_empty_poses)  # (N, 3) where each keyframe is in `display`
     map_updates: int = 0  # changes whenever `display` does
@@ -155,7 +157,8 @@ def _add_keyframe(state: GraphSlamState, inputs: ScanInput, edge: tuple[Pose2D, 
     graph = add_node(state.graph, state.pose)
     if edge is not None:
         graph = add_edge(graph, Edge(index - 1, index, edge[0], edge[1], "odom"))
-    return replace(state, graph=graph, keyframes=(*state.keyframes, kf), anchor=state.tracker.pose, last_checks=())
+    return replace(state, graph=graph, keyframes=(*state.keyframes, kf), anchor=state.tracker.pose,
+                   anchored=state.pose, last_checks=())
 
 
 def _odometry_edge_information(tracker: HectorState, rel: Pose2D, params: GraphParams,
@@ -240,23 +243,35 @@ def update_display(state: GraphSlamState, params: GraphParams, hector: HectorPar
 
 
 def relocalise(state: GraphSlamState, params: GraphParams, hector: HectorParams, grid: GridParams) -> GraphSlamState:
-    """The tracker's maps from the newest `local_map_keyframes` keyframes at their graph poses.
+    """Keep the tracker on a submap of recent keyframes, rebuilt only when the graph moved it or it grew too long.
 
-    Tracking against recent keyframes only keeps the edges between keyframes relative
-    measurements: a tracker that matched against the whole map would snap back onto old walls
-    when it returns to a place, and that snap would enter one odometry edge as motion. Coming
-    back is the loop closures' business, where the optimiser can spread the correction.
+    The tracker maps as Hector does, into its own growing map, so a keyframe costs no rebuild and
+    long walls keep constraining the heading (on a few metres of map the heading drifts along a
+    blank corridor). Two things restart it on keyframes at their graph poses: an optimisation that
+    moved the newest keyframe (the map must follow the corrected poses), and a submap longer than
+    `local_map_keyframes`, which restarts on its newest half. Tracking against recent keyframes
+    only keeps the edges between keyframes relative measurements: a tracker that matched against
+    the whole map would snap back onto old walls when it returns to a place, and that snap would
+    enter one odometry edge as motion. Coming back is the loop closures' business.
     """
     if state.tracker is None or not state.keyframes:
         return state
-    k = params.local_map_keyframes
+    n = len(state.keyframes)
+    newest = state.graph.pose(state.graph.node_count - 1)
+    shift = newest.relative_to(state.anchored)
+    moved = math.hypot(shift.x_m, shift.y_m) > params.rebuild_shift_m or abs(shift.yaw_rad) > params.rebuild_shift_rad
+    start = state.submap_start
+    if n - start > params.local_map_keyframes:
+        start = n - max(1, params.local_map_keyframes // 2)
+    elif not moved and state.tracker.maps and state.tracker.map_updates > 0 and n > 1:
+        return state
     poses = np.asarray(state.graph.poses)
-    maps = rebuild_levels(state.keyframes[-k:], poses[-k:], hector.levels, grid)
+    maps = rebuild_levels(state.keyframes[start:], poses[start:], hector.levels, grid)
     pose = state.pose
     window = tracker_mod.cut_window(maps, pose, state.keyframes[-1].reach_m, hector)
     tracker = replace(state.tracker, pose=pose, maps=maps, last_update_pose=pose, window=window,
                       map_updates=state.tracker.map_updates + 1)
-    return replace(state, tracker=tracker, anchor=state.graph.pose(state.graph.node_count - 1))
+    return replace(state, tracker=tracker, anchor=newest, anchored=newest, submap_start=start)
 
 
 def reject_closure(state: GraphSlamState, edge_index: int, rejected: bool, params: GraphParams | SlamParams,

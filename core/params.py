@@ -298,8 +298,9 @@ class GraphParams(Section):
     SECTION: ClassVar[str] = "graph"
     keyframe_distance_m: float = param(0.3, lo=0.02, hi=5.0, step=0.01, unit="m", label="Keyframe distance")
     keyframe_angle_rad: float = param(0.35, lo=0.02, hi=3.2, step=0.01, unit="rad", label="Keyframe angle")
-    local_map_keyframes: int = param(10, lo=1, hi=1000, step=1, unit="keyframes",
-                                     label="Tracker's local map: newest keyframes")
+    # The tracker's submap restarts on its newest half when it holds more keyframes than this (18 m at 0.3 m).
+    local_map_keyframes: int = param(60, lo=2, hi=1000, step=1, unit="keyframes",
+                                     label="Tracker's submap: most keyframes")
     weak_direction_above: float = param(1.0, lo=0.0, hi=1.0, step=0.01, unit="",
                                         label="Odometry holds the weak direction above degeneracy")
     edge_information_scale: float = param(0.05, lo=1e-4, hi=1.0, step=1e-3, unit="x match",

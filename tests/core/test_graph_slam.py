@@ -90,7 +90,7 @@ def keyframe_error(state: GraphSlamState, truth_rows: np.ndarray) -> float:
 @pytest.fixture(scope="module")
 def loop_run() -> tuple[list[Pose2D], list[GraphSlamState], list[int]]:
     truth = loop_path()
-    states, keyframe_at = drive(truth, yaw_scale=1.02)
+    states, keyframe_at = drive(truth, yaw_scale=1.03)
     return truth, states, keyframe_at
 
 
@@ -118,7 +118,7 @@ def test_a_loop_closes_and_the_error_drops(loop_run: tuple[list[Pose2D], list[Gr
     final = states[-1]
     kf_truth = rows[keyframe_at]
     drift = keyframe_error(before, kf_truth)
-    assert drift > 0.1  # the odometry's 2 % turn error drifted the loop
+    assert drift > 0.1  # the odometry's 3 % turn error drifted the loop
     assert final.loops_accepted >= 1 and final.optimisations >= 1
     assert keyframe_error(final, kf_truth) < 0.4 * drift
     loops = [e for e in final.graph.edges if e.kind == "loop"]
