@@ -20,7 +20,6 @@ from PySide6.QtCore import Qt
 from PySide6.QtWidgets import QCheckBox, QHBoxLayout, QLabel, QVBoxLayout, QWidget
 
 from core.depth import Blanked
-from core.log_step import has_depth
 
 DEPTH_RANGE_M = (0.5, 4.5)
 HUMAN_RGBA = (255, 0, 255, 255)
@@ -147,7 +146,7 @@ class DepthView(QWidget):
         self.image.setLevels((0, 255))
 
     def draw(self, blanked: Blanked, slice_row: int) -> None:
-        if not has_depth(blanked):
+        if not blanked.depth_mm.size:  # a scan-only source (core.log_step.NO_DEPTH)
             if self.placeholder.isHidden():
                 self.show_no_depth("No depth image in this frame")
             return

@@ -153,6 +153,7 @@ class LogReplay(QObject):
     def _on_opened(self, _info: SourceInfo) -> None:
         window, data = self._window, self._data
         if not self.active or data is None:
+            self._data = None  # another source replaced the log: let its scans go
             window.depth_view.show_depth()
             return
         window.depth_view.show_no_depth(NO_DEPTH_TEXT)

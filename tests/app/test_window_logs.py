@@ -10,6 +10,7 @@ import pytest
 
 from app.cli import main
 from app.sweep.spec import parse_spec
+from app.window.connect_dialog import ConnectChoice
 from app.window.log_source import EndOfLogError, LogData, LogSource, load_log, read_replay
 from app.window.main_window import MainWindow
 from app.window.sweep_dialog import open_sweep_dialog
@@ -85,6 +86,12 @@ def test_seek_and_a_backend_switch_rerun_the_log(qtbot, make_window) -> None:  #
     spec = parse_spec(dialog.spec_tree(), EXCERPT.parent)
     assert dialog.source.kind == "log" and spec.inputs[0].kind == "log" and spec.inputs[0].path == str(EXCERPT)
     dialog.close()
+    with qtbot.waitSignal(window.session.update_ready, timeout=10_000):  # back to the lab: depth and slice return
+        window.connect_source(ConnectChoice("sim", "lab", 1))
+    window.redraw()
+    assert not window.log_replay.active and window.replay_path is None
+    assert window.depth_view.placeholder.isHidden() and not window.depth_view.plot.isHidden()
+    assert window.slice_plot._legend.getLabel(window.slice_plot.points).text == "slice"
 
 
 def test_a_malformed_log_is_a_message_and_the_window_keeps_its_source(  # type: ignore[no-untyped-def]
