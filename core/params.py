@@ -244,9 +244,7 @@ class HectorParams(Section):
     map_update_fov_fraction: float = param(0.3, lo=0.05, hi=1.0, step=0.05, unit="",
                                            label="Map update angle cap (share of the view)")
     match_range_margin_m: float = param(0.5, lo=0.0, hi=5.0, step=0.1, unit="m", label="Unmatched far margin")
-    # Four damped steps reach a level's minimum; more only wander between bilinear cells and pick up
-    # noise (measured: the office log's Kinect-like crop 1.07 -> 0.07 m ATE, rbpf in the corridor 0.32 -> 0.09 m).
-    iterations: int = param(4, lo=1, hi=50, step=1, unit="", label="Iterations per level")
+    iterations: int = param(8, lo=1, hi=50, step=1, unit="", label="Iterations per level")
     # The scan's endpoints are not independent (neighbouring columns see the same wall, with the same
     # map error), so each counts as 1 / sigma^2 = 1: at 0.2 the scan outvoted the wheels 25 times over
     # and dragged a robot turning in place 0.25 m sideways onto a misregistered corner.
@@ -296,6 +294,9 @@ class RbpfParams(Section):
 @dataclass(frozen=True, slots=True)
 class GraphParams(Section):
     """Pose-graph SLAM (seed 003): keyframes, loop closures verified by scan matching; see core/graph_slam.py."""
+    # Damped Gauss-Newton steps per map level for the proposal's and the scan odometry's matches (GMapping's
+    # `iterations` counts hill-climbing refinements, default 5). Four: with eight, the corridor seed 2 drifted 0.32 m.
+    iterations: int = param(4, lo=1, hi=50, step=1, unit="", label="Match iterations per level")
 
     SECTION: ClassVar[str] = "graph"
     keyframe_distance_m: float = param(0.3, lo=0.02, hi=5.0, step=0.01, unit="m", label="Keyframe distance")

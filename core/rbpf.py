@@ -151,14 +151,15 @@ def step(state: RbpfState, inputs: ScanInput, params: RbpfParams, hector: Hector
     since = state.since_update.compose(inputs.odom.as_pose())
     last_match = state.last_match
     if params.scan_odometry == "on" and state.track_levels:
-        since, last_match = _track(state, since, inputs, hector)
+        since, last_match = _track(state, since, inputs, params, hector)
     moved = math.hypot(since.x_m, since.y_m)
     if moved < params.linearUpdate and abs(since.yaw_rad) < params.angularUpdate:
         return replace(state, since_update=since, last_match=last_match)
     return filter_update(replace(state, since_update=since), inputs, params, hector, grid_params)
 
 
-def _track(state: RbpfState, since: Pose2D, inputs: ScanInput, hector: HectorParams) -> tuple[Pose2D, MatchResult]:
+def _track(state: RbpfState, since: Pose2D, inputs: ScanInput, params: RbpfParams,
+           hector: HectorParams) -> tuple[Pose2D, MatchResult]:
     """Scan odometry between filter updates: the scan matched to the best particle's map.
 
     GMapping moves its particles by the wheels alone between updates (1 m
@@ -173,7 +174,8 @@ def _track(state: RbpfState, since: Pose2D, inputs: ScanInput, hector: HectorPar
     guess = anchor.compose(since)
     prior = odometry_prior(guess, inputs.odom, hector)
     points = sensor_points(inputs, hector.max_range_m)
-    result = match(state.track_levels, points, guess, match_options(hector), prior)
+    result = match(state.track_levels, points, guess, replace(match_options(hector), iterations=params.iterations),
+                   prior)
     return (anchor.inverse().compose(result.pose) if result.matched else since), result
 
 
@@ -192,7 +194,7 @@ def filter_update(state: RbpfState, inputs: ScanInput, params: RbpfParams, hecto
     rng = np.random.default_rng((params.seed, state.updates))
     points = likelihood_points(inputs, params, hector)
     # A particle's start is a random draw, not a trusted guess: no second fine-level pass from it.
-    options = MatchOptions(iterations=hector.iterations, residual_sigma=hector.residual_sigma, check_guess=False)
+    options = MatchOptions(iterations=params.iterations, residual_sigma=hector.residual_sigma, check_guess=False)
     # Particles that share a map (copies from one resampling) share its cut-out too.
     windows: dict[int, tuple[ProbabilityMap, ...]] = {}
     moved = []
