@@ -276,6 +276,9 @@ class RbpfParams(Section):
     # before `str` below: after it, `str` names that field in this class body
     scan_odometry: str = choice("on", options=("on", "off"), label="Scan odometry between updates")
     scan_odometry_noise: float = param(0.2, lo=0.01, hi=1.0, step=0.01, unit="x", label="Scan odometry noise scale")
+    # Damped Gauss-Newton steps per map level for the proposal's and the scan odometry's matches (GMapping's
+    # `iterations` counts hill-climbing refinements, default 5). Four: with eight, the corridor seed 2 drifted 0.32 m.
+    iterations: int = param(4, lo=1, hi=50, step=1, unit="", label="Match iterations per level")
     linearUpdate: float = param(1.0, lo=0.0, hi=5.0, step=0.05, unit="m", label="Linear update")  # noqa: N815
     angularUpdate: float = param(0.5, lo=0.0, hi=3.2, step=0.05, unit="rad", label="Angular update")  # noqa: N815
     map_update_interval: float = param(5.0, lo=0.0, hi=60.0, step=0.5, unit="s", label="Map publish interval")
@@ -294,9 +297,6 @@ class RbpfParams(Section):
 @dataclass(frozen=True, slots=True)
 class GraphParams(Section):
     """Pose-graph SLAM (seed 003): keyframes, loop closures verified by scan matching; see core/graph_slam.py."""
-    # Damped Gauss-Newton steps per map level for the proposal's and the scan odometry's matches (GMapping's
-    # `iterations` counts hill-climbing refinements, default 5). Four: with eight, the corridor seed 2 drifted 0.32 m.
-    iterations: int = param(4, lo=1, hi=50, step=1, unit="", label="Match iterations per level")
 
     SECTION: ClassVar[str] = "graph"
     keyframe_distance_m: float = param(0.3, lo=0.02, hi=5.0, step=0.01, unit="m", label="Keyframe distance")
