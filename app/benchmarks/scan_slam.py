@@ -60,7 +60,7 @@ def rbpf_update_ms(scans: list[tuple[Scan, OdomDelta]], params: SlamParams, warm
 
 
 def mines_rates() -> dict[str, float]:
-    """Hector on the Mines exp2 log: full scan and a Kinect-like crop (57 deg, 0.6-6 m)."""
+    """The scan backends on the Mines exp2 log: full scan and a Kinect-like crop (57 deg, 0.6-6 m)."""
     if not MINES_LOG.exists():
         return {}
     from drivers.logs.crop import crop_scan
@@ -82,7 +82,21 @@ def mines_rates() -> dict[str, float]:
                 scans.append((scan, odom or OdomDelta(scan.stamp_s, 0.0, 0.0, 0.0)))
                 odom = None
         out[f"hector_mines_{name}_scans_per_s"] = round(hector_rate(scans, params, warmup=1), 1)
+        for backend in ("rbpf", "graph"):
+            out[f"{backend}_mines_{name}_scans_per_s"] = round(backend_rate(scans, params, backend), 1)
     return out
+
+
+def backend_rate(scans: list[tuple[Scan, OdomDelta]], params: SlamParams, backend: str) -> float:
+    """Scans per second of a whole log run through a backend, as `slamdesk log` runs it (first scan excluded)."""
+    from core.scan_pipeline import backend_step
+
+    params = params.with_value("frontend.backend", backend)
+    state = backend_step(None, hector.ScanInput(*scans[0]), params)
+    start = time.perf_counter()
+    for scan, odom in scans[1:]:
+        state = backend_step(state, hector.ScanInput(scan, odom), params)
+    return (len(scans) - 1) / (time.perf_counter() - start)
 
 
 def run() -> dict[str, float]:
