@@ -231,6 +231,13 @@ class LaserParams(Section):
                                         label="Kinect mount yaw")
     blind_fill: str = choice("rep117", options=BLIND_FILLS, label="Blind spot")
     bin_deg: float = param(0.352, lo=0.05, hi=5.0, step=0.001, unit="deg", label="Merged scan bin")
+    # What the scan backends match with the merged scan: each bin the Kinect won with all its Kinect endpoints
+    # (all), or seed 004's one endpoint per bin (bin); the window and the EKF grid always get the binned scan.
+    kinect_beams: str = choice("all", options=("all", "bin"), label="Kinect beams the scan backends match")
+    # Hector matches the merged scan without the laser's beams this close to its field-of-view edges (it maps
+    # them all): there a backwards laser sees the walls ahead first, beyond the map (core/scan_merge.py).
+    match_edge_margin_deg: float = param(40.0, lo=0.0, hi=90.0, step=1.0, unit="deg",
+                                         label="Laser edge beams hector does not match")
 
 
 @dataclass(frozen=True, slots=True)

@@ -121,3 +121,77 @@ def merge_with_params(kinect: Scan | None, laser: Scan | None, params: LaserPara
                                            params.kinect_mount_yaw_rad),
                        laser_mount=Pose2D(params.mount_x_m, params.mount_y_m, params.mount_yaw_rad),
                        bin_rad=math.radians(params.bin_deg), blind_fill=params.blind_fill, stamp_s=stamp_s)
+
+
+def with_kinect_beams(merged: MergedScan, kinect: Scan | None, kinect_mount: Pose2D = CENTRED) -> MergedScan:
+    """The merged scan with each bin the Kinect won replaced by every Kinect endpoint in that bin.
+
+    What a scan-matching backend matches and maps. The laser's grid (0.352 deg) has about four
+    of the Kinect's 640 columns (0.09 deg) in each bin, and the nearest-wins rule keeps one:
+    three quarters of the Kinect's returns, which pin the robot along a corridor where the laser's
+    side walls cannot, would be lost, and the one kept is moved to the bin's centre. The bins
+    keep seed 004's rule between the sensors (a bin the laser won stays the laser's); within a
+    bin the Kinect won, its endpoints are kept at their own bearings. Beams come out in the
+    robot frame, sorted by angle, with their sources.
+    """
+    if kinect is None:
+        return merged
+    bins = len(merged.scan.ranges_m)
+    k, _, value = _in_robot_frame(kinect, kinect_mount, bins)
+    won = np.asarray(merged.source) == SOURCE_KINECT
+    keep = won[k] & np.isfinite(value)
+    if not np.any(keep):
+        return merged
+    ranges = np.asarray(kinect.ranges_m, dtype=float)[keep]
+    a = np.asarray(kinect.angles_rad, dtype=float)[keep] + kinect_mount.yaw_rad
+    bearing = np.arctan2(kinect_mount.y_m + ranges * np.sin(a), kinect_mount.x_m + ranges * np.cos(a))
+    angles = np.concatenate((np.asarray(merged.scan.angles_rad)[~won], bearing))
+    values = np.concatenate((np.asarray(merged.scan.ranges_m)[~won], value[keep]))
+    source = np.concatenate((np.asarray(merged.source)[~won], np.full(bearing.size, SOURCE_KINECT, dtype=np.uint8)))
+    order = np.argsort(angles, kind="stable")
+    s = merged.scan
+    scan = Scan(s.stamp_s, frozen_array(angles[order]), frozen_array(values[order]), s.range_min_m, s.range_max_m)
+    return MergedScan(scan, frozen_array(source[order]))
+
+
+def kinect_within(scan: Scan, source: NDArray[np.uint8], reach_m: float) -> Scan:
+    """The scan with its Kinect endpoints beyond `reach_m` set to NaN (the laser's beams untouched).
+
+    Hector matches only what its map already reaches (`hector.match_range_m`: the scan's range
+    less a margin); in the merged scan that range is the laser's, so the Kinect's newest returns
+    ahead, beyond its last map update, would be matched. This applies the rule to the Kinect's own range.
+    """
+    r = np.asarray(scan.ranges_m)
+    with np.errstate(invalid="ignore"):
+        far = (np.asarray(source) == SOURCE_KINECT) & (r > reach_m)
+    if not np.any(far):
+        return scan
+    return Scan(scan.stamp_s, scan.angles_rad, frozen_array(np.where(far, np.nan, r)), scan.range_min_m,
+                scan.range_max_m)
+
+
+def without_laser_edges(merged: MergedScan, laser: Scan, laser_mount: Pose2D, margin_rad: float) -> Scan:
+    """The merged scan without the laser beams within `margin_rad` of the laser's field-of-view edges (NaN).
+
+    What hector matches (it maps the whole scan). A laser facing backwards first sees the side
+    walls ahead at the edges of its 270 degrees; as the robot drives on, its newest beams there
+    land beyond what the map holds, on walls mapped once or not yet, and the map's edge pulls
+    them, and the pose, back: the angular twin of the range frontier that `hector.match_range_m`
+    keeps out. In the corridor that pull was most of hector's drift with the merged scan. A laser
+    that sees all around has no edges and keeps every beam.
+    """
+    angles = np.asarray(laser.angles_rad, dtype=float)
+    if margin_rad <= 0.0 or angles.size < 2:
+        return merged.scan
+    step = float(np.median(np.abs(np.diff(angles))))
+    if float(angles.max() - angles.min()) + 1.5 * step >= 2.0 * math.pi:  # all around: no edges
+        return merged.scan
+    edges = np.array([angles.min(), angles.max()]) + laser_mount.yaw_rad
+    bearing = np.asarray(merged.scan.angles_rad, dtype=float)
+    gap = np.abs(np.angle(np.exp(1j * (bearing[:, None] - edges[None, :])))).min(axis=1)
+    near = (np.asarray(merged.source) == SOURCE_LASER) & (gap < margin_rad)
+    if not np.any(near):
+        return merged.scan
+    s = merged.scan
+    return Scan(s.stamp_s, s.angles_rad, frozen_array(np.where(near, np.nan, np.asarray(s.ranges_m))),
+                s.range_min_m, s.range_max_m)

@@ -43,17 +43,40 @@ def initial_backend(params: SlamParams) -> BackendState:
     raise ValueError(f"frontend.backend: {name!r} is not a scan-matching backend ({', '.join(SCAN_BACKENDS)})")
 
 
-def backend_step(state: BackendState | None, inputs: hector.ScanInput, params: SlamParams) -> BackendState:
-    """One scan into the backend the parameters name (a state of another backend starts afresh)."""
+def backend_step(state: BackendState | None, inputs: hector.ScanInput, params: SlamParams,
+                 match_scan: Scan | None = None) -> BackendState:
+    """One scan into the backend the parameters name (a state of another backend starts afresh).
+
+    `match_scan`, when given, is the part of the scan hector matches; it maps the whole scan
+    (the other backends match and map the whole scan).
+    """
     name = params.frontend.backend
     if name == "hector":
         current = state if isinstance(state, hector.HectorState) else initial_backend(params)
-        return hector.step(current, inputs, params.hector, params.grid)  # type: ignore[arg-type]
+        return hector_step(current, inputs, params, match_scan)  # type: ignore[arg-type]
     if name == "graph":
         current_g = state if isinstance(state, graph_slam.GraphSlamState) else graph_slam.GraphSlamState()
         return graph_slam.step(current_g, inputs, params.graph, params.hector, params.grid)
     current_pf = state if isinstance(state, rbpf.RbpfState) else rbpf.RbpfState()
     return rbpf.step(current_pf, inputs, params.rbpf, params.hector, params.grid)
+
+
+def hector_step(state: hector.HectorState, inputs: hector.ScanInput, params: SlamParams,
+                match_scan: Scan | None) -> hector.HectorState:
+    """hector.step, matching `match_scan` but mapping the whole of `inputs.scan`.
+
+    hector.step matches and maps one scan. To map the whole one, the map update it made with
+    the matched part is made again, from the maps before it, with the whole scan at the pose
+    the match found (a hook in core.hector taking both scans would save that one update).
+    """
+    if match_scan is None:
+        return hector.step(state, inputs, params.hector, params.grid)
+    stepped = hector.step(state, replace(inputs, scan=match_scan), params.hector, params.grid)
+    if stepped.map_updates == state.map_updates:
+        return stepped
+    before = state if state.maps else hector.initial_state(params.hector, params.grid)
+    undone = replace(stepped, maps=before.maps, map_updates=before.map_updates)
+    return hector.update_maps(undone, inputs, stepped.pose, params.hector, params.grid)
 
 
 def backend_pose(state: BackendState) -> Pose2D:
@@ -159,13 +182,14 @@ def scan_step(state: SlamState, inputs: StepInputs, params: SlamParams) -> tuple
     if params.frontend.scan != "laser":
         kinect = band_scan(blanked, inputs.intrinsics, params.depth, params.spikes.min_range_m,
                            params.spikes.max_range_m)
-    chosen = select_scan(params.frontend.scan, kinect, inputs.laser, params.laser)
+    chosen = select_scan(params.frontend.scan, kinect, inputs.laser, params.laser, params.hector.match_range_margin_m)
     clock.lap("band_ms")
     carried = odom if state.pending_odom is None else state.pending_odom.combined(odom)
     pending: OdomDelta | None = carried
     backend, grid, low = previous, state.grid, state.low_obstacles
     if chosen is not None:
-        backend = backend_step(previous, hector.ScanInput(chosen.scan, carried, chosen.mount), params)
+        backend = backend_step(previous, hector.ScanInput(chosen.scan, carried, chosen.mount), params,
+                               chosen.match_scan)
         pending = None
         clock.lap(f"{params.frontend.backend}_ms")
         fresh = previous is None or type(previous) is not type(backend)

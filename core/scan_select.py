@@ -11,6 +11,7 @@ None and the callers carry the odometry over to the next frame that has one.
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 import numpy as np
@@ -18,7 +19,7 @@ from numpy.typing import NDArray
 
 from core.params import SCAN_SOURCES, LaserParams
 from core.records import Pose2D, Scan
-from core.scan_merge import CENTRED, merge_with_params
+from core.scan_merge import CENTRED, kinect_within, merge_with_params, with_kinect_beams, without_laser_edges
 
 
 @dataclass(frozen=True, slots=True)
@@ -29,6 +30,7 @@ class SelectedScan:
     mount: Pose2D
     in_robot_frame: Scan
     source: NDArray[np.uint8] | None = None  # per beam of in_robot_frame: 0 none, 1 Kinect, 2 laser
+    match_scan: Scan | None = None  # what hector matches, when not all of `scan` (core.scan_merge.without_laser_edges)
 
 
 def kinect_mount(params: LaserParams) -> Pose2D:
@@ -46,7 +48,8 @@ def needs_laser(choice: str) -> bool:
     return choice != "kinect"
 
 
-def select_scan(choice: str, kinect: Scan | None, laser: Scan | None, params: LaserParams) -> SelectedScan | None:
+def select_scan(choice: str, kinect: Scan | None, laser: Scan | None, params: LaserParams,
+                match_margin_m: float = 0.5) -> SelectedScan | None:
     """The scan of `choice` for this frame, or None when it needs a laser scan and the frame has none."""
     if not needs_laser(choice):
         if kinect is None:
@@ -60,4 +63,9 @@ def select_scan(choice: str, kinect: Scan | None, laser: Scan | None, params: La
         alone = merge_with_params(None, laser, params)  # binned into the robot frame, nothing else merged in
         return SelectedScan(laser, laser_mount(params), alone.scan, alone.source)
     merged = merge_with_params(kinect, laser, params)
-    return SelectedScan(merged.scan, CENTRED, merged.scan, merged.source)
+    mapped = with_kinect_beams(merged, kinect, kinect_mount(params)) if params.kinect_beams == "all" else merged
+    matched = without_laser_edges(mapped, laser, laser_mount(params), math.radians(params.match_edge_margin_deg))
+    if kinect is not None:
+        matched = kinect_within(matched, mapped.source, max(kinect.range_max_m - match_margin_m,
+                                                             0.5 * kinect.range_max_m))
+    return SelectedScan(mapped.scan, CENTRED, merged.scan, merged.source, matched)

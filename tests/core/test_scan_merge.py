@@ -16,8 +16,11 @@ from core.scan_merge import (
     SOURCE_LASER,
     SOURCE_NONE,
     grid_angles,
+    kinect_within,
     merge_scans,
     merge_with_params,
+    with_kinect_beams,
+    without_laser_edges,
 )
 
 URG_STEP = 2.0 * math.pi / 1024
@@ -145,3 +148,58 @@ def test_merge_is_fast_enough_for_the_frame_rate() -> None:
         times.append(time.perf_counter() - start)
     # The target is 1 ms (slamdesk bench reports merge_ms); 3 ms leaves room for a loaded test machine.
     assert float(np.median(times)) < 3e-3
+
+
+def test_the_backends_scan_keeps_every_kinect_endpoint_of_the_bins_the_kinect_won() -> None:
+    k = kinect(3.0)
+    merged = merge_scans(k, urg(2.0))
+    full = with_kinect_beams(merged, k)
+    kinect_bins = int(np.count_nonzero(merged.source == SOURCE_KINECT))
+    assert 100 < kinect_bins < 640  # about four Kinect columns to a bin
+    assert int(np.count_nonzero(full.source == SOURCE_KINECT)) == 640
+    assert int(np.count_nonzero(full.source == SOURCE_LASER)) == int(np.count_nonzero(merged.source == SOURCE_LASER))
+    assert len(full.scan.ranges_m) == len(full.source) == len(merged.source) - kinect_bins + 640
+    assert np.all(np.diff(full.scan.angles_rad) >= 0)
+    on_kinect = full.source == SOURCE_KINECT
+    np.testing.assert_allclose(np.sort(full.scan.angles_rad[on_kinect]), np.sort(k.angles_rad), atol=1e-12)
+    np.testing.assert_allclose(full.scan.ranges_m[on_kinect], 3.0)
+    assert with_kinect_beams(merged, None) is merged
+
+
+def test_a_bin_the_laser_won_stays_the_lasers() -> None:
+    k = scan([0.1, 0.1 + 0.0005], [2.0, 2.1], 0.8, 4.0)
+    merged = merge_scans(k, scan([0.1], [1.0]), laser_mount=CENTRED)
+    full = with_kinect_beams(merged, k)
+    assert np.count_nonzero(full.source == SOURCE_KINECT) == 0
+    assert full.scan.ranges_m[bin_of(full.scan.angles_rad, 0.1)] == pytest.approx(1.0)
+
+
+def test_hector_does_not_match_the_lasers_beams_near_its_field_of_view_edges() -> None:
+    merged = merge_scans(kinect(3.0), urg(2.0))  # the laser faces backwards: its edges at +-45 deg
+    margin = math.radians(40.0)
+    matched = without_laser_edges(merged, urg(2.0), Pose2D(0.0, 0.0, math.pi), margin)
+    bearing = np.abs(merged.scan.angles_rad)
+    laser = merged.source == SOURCE_LASER
+    near = laser & (bearing < math.radians(85.0) - 1e-9)
+    assert np.all(np.isnan(matched.ranges_m[near])) and np.count_nonzero(near) > 400 / 2
+    assert np.all(np.isfinite(matched.ranges_m[laser & (bearing > math.radians(85.5))]))
+    kinect_bins = merged.source == SOURCE_KINECT
+    np.testing.assert_array_equal(matched.ranges_m[kinect_bins], merged.scan.ranges_m[kinect_bins])
+    assert without_laser_edges(merged, urg(2.0), Pose2D(0.0, 0.0, math.pi), 0.0) is merged.scan
+
+
+def test_a_laser_that_sees_all_around_has_no_edges() -> None:
+    angles = np.arange(-180, 180) * math.radians(1.0)
+    rplidar = scan(angles, np.full(360, 2.0), 0.15, 12.0)
+    merged = merge_scans(None, rplidar, laser_mount=CENTRED, bin_rad=math.radians(1.0))
+    assert without_laser_edges(merged, rplidar, CENTRED, math.radians(40.0)) is merged.scan
+
+
+def test_the_kinects_far_returns_are_left_out_of_the_match_and_the_lasers_kept() -> None:
+    merged = merge_scans(kinect(np.linspace(1.0, 4.0, 640)), urg(5.0))
+    cut = kinect_within(merged.scan, merged.source, 3.5)
+    r = np.asarray(merged.scan.ranges_m)
+    far_kinect = (merged.source == SOURCE_KINECT) & (r > 3.5)
+    assert np.any(far_kinect) and np.all(np.isnan(cut.ranges_m[far_kinect]))
+    keep = ~far_kinect & np.isfinite(r)
+    np.testing.assert_array_equal(cut.ranges_m[keep], r[keep])
