@@ -1,9 +1,9 @@
 """Choosing a source: the simulated lab, or a Create on a serial port with a Kinect backend and a laser.
 
 The laser (Hokuyo URG over SCIP 2.0, or RPLIDAR A1; `drivers/laser`) is chosen
-with its own serial port. The choice is returned with the rest; the hardware
-source does not open the laser yet (the merged scan runs from sessions and
-the simulator), so the dialog says so.
+with its own serial port, which the hardware source opens beside the Create and
+the Kinect (app.window.hardware_source). Its scans feed the merged scan when
+Parameters > frontend.scan is laser or merged.
 """
 
 from __future__ import annotations
@@ -27,8 +27,8 @@ from drivers.kinect.factory import BACKEND_LABELS, HARDWARE_BACKENDS
 from drivers.sim.world import available_worlds
 
 LASER_MODELS = {"none": "No laser", "urg": "Hokuyo URG (SCIP 2.0)", "rplidar": "Slamtec RPLIDAR A1"}
-LASER_NOTE = ("The laser choice is kept with the connection, but this version does not open the laser on "
-              "hardware yet: the merged Kinect + laser scan runs on sessions and in the simulator.")
+LASER_NOTE = ("A laser opens on its own port (any pyserial URL, e.g. socket://host:port); for the merged scan "
+              "set Parameters > Front end > Scan from, and the laser's mount under Laser and Kinect mounts.")
 HARDWARE_UNAVAILABLE = "That source is not available. Use the simulated lab, or see the README for the hardware."
 
 

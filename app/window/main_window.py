@@ -53,10 +53,12 @@ def default_sources(choice: ConnectChoice) -> SourceFactory | None:
         return lambda: SimSource(choice.world, choice.seed)
     if choice.kind == "hardware" and choice.port:
         def open_hardware() -> FrameSource:
-            from app.window.hardware_source import HardwareSource
+            from app.window.hardware_source import LASER_NAMES, HardwareSource, laser_for
             from drivers.kinect.factory import hardware_source
 
-            return HardwareSource(choice.port, hardware_source(choice.kinect), choice.model)
+            laser = laser_for(choice.laser, choice.laser_port) if choice.laser != "none" else None
+            return HardwareSource(choice.port, hardware_source(choice.kinect), choice.model, laser=laser,
+                                  laser_name=LASER_NAMES.get(choice.laser, "laser"))
 
         return open_hardware
     return None

@@ -19,6 +19,7 @@ from pathlib import Path
 from app.window.records import SourceInfo
 from app.window.source import SourceTick
 from core.params import SlamParams
+from core.records import Scan
 from drivers.session import SessionRecorder
 
 log = logging.getLogger(__name__)
@@ -56,18 +57,31 @@ class RecordingTap:
         self._report = report
         self._started = time.monotonic()
         self._reported = 0.0
+        self._warned_scan = False
 
     def record(self, tick: SourceTick, command: tuple[float, float], params: SlamParams) -> None:
         stamp = tick.frame.stamp_s
         if params is not self._params:
             self._recorder.record_params(stamp, params)
             self._params = params
+        laser = getattr(tick, "laser", None)
+        if laser is not None:  # before its frame, so a replay hands it to that frame (as `slamdesk sim --record`)
+            self._record_scan(laser)
         self._recorder.record_frame(tick.frame, tick.odom, None, tick.record_truth)
         self._recorder.record_cmd_vel(stamp, *command)
         now = time.monotonic()
         if now - self._reported >= STATUS_EVERY_S:
             self._reported = now
             self._report(self.status(active=True))
+
+    def _record_scan(self, scan: Scan) -> None:
+        """A laser scan on /scan; one LaserScan cannot hold unevenly spaced beams, which are skipped (said once)."""
+        try:
+            self._recorder.record_scan(scan)
+        except ValueError as error:
+            if not self._warned_scan:
+                log.warning("laser scans are not recorded: %s", error)
+                self._warned_scan = True
 
     def status(self, active: bool, error: str = "") -> RecordingStatus:
         r = self._recorder

@@ -68,7 +68,7 @@ class ReplaySource:
             if self._truth_origin is None:
                 self._truth_origin = item.truth
             truth = item.truth.relative_to(self._truth_origin)
-        return SourceTick(item.frame, item.odom, truth, item.truth_record)
+        return SourceTick(item.frame, item.odom, truth, item.truth_record, item.laser)  # /scan, if recorded
 
     def seek(self, session_s: float) -> None:
         self._session.seek(session_s)

@@ -139,7 +139,9 @@ class SlicePlot(QWidget):
         self.rejected.setData(x=np.asarray(found.rejected_y_m), y=np.asarray(found.rejected_x_m))
         lx, ly = geometry.robot_segments(lines.features if lines is not None else ())
         self.lines.setData(ly, lx, connect="finite")
-        if scan is not None and scan_source is not None and len(scan_source) == len(scan.ranges_m):
+        if scan is None:  # a frame that integrated no scan (the laser's are 10 Hz, the EKF grid's 6 Hz): keep the last
+            return
+        if scan_source is not None and len(scan_source) == len(scan.ranges_m):
             self._draw_merged(scan, np.asarray(scan_source))
             return
         self._hide_merged()

@@ -1,7 +1,10 @@
-"""Frame sources the worker can drive: for now the simulated lab.
+"""Frame sources the worker can drive: the simulated lab (the hardware and replay sources follow the same protocol).
 
 A source is created inside the worker thread (loading a world reads files)
-and used only there. Hardware sources will implement the same protocol.
+and used only there. The simulated lab mounts the default simulated laser, as
+`slamdesk sim --scan laser|merged` does (a 270-degree URG facing backwards at
+0.30 m, 10 Hz), so the merged scan works in the window; its scans come with
+the ticks that bring one and are ignored while `frontend.scan` is kinect.
 """
 
 from __future__ import annotations
@@ -14,8 +17,9 @@ import numpy as np
 from numpy.typing import NDArray
 
 from app.window.records import SourceInfo
-from core.records import DepthFrame, OdomDelta, Pose2D, Truth, frozen_array
+from core.records import DepthFrame, OdomDelta, Pose2D, Scan, Truth, frozen_array
 from drivers.sim.lab import FRAME_DT_S, SimLab
+from drivers.sim.laser import SimLaserModel
 from drivers.sim.world import World, load_world
 
 log = logging.getLogger(__name__)
@@ -27,6 +31,7 @@ class SourceTick:
     odom: OdomDelta
     truth: Pose2D | None  # start frame
     record_truth: Truth | None = None  # world frame, as a session records it
+    laser: Scan | None = None  # a laser scan (laser frame) on the ticks that bring one
 
 
 class FrameSource(Protocol):
@@ -46,9 +51,10 @@ class SimSource:
 
     frame_dt_s = FRAME_DT_S
 
-    def __init__(self, world_name: str = "lab", seed: int = 1) -> None:
+    def __init__(self, world_name: str = "lab", seed: int = 1, laser: SimLaserModel | None = None) -> None:
         self._world = load_world(world_name)
-        self._lab = SimLab(self._world, seed)
+        # A laser does not change the robot's or the Kinect's noise (SimLab draws it from its own stream).
+        self._lab = SimLab(self._world, seed, laser=laser if laser is not None else SimLaserModel())
         self._seed = seed
         self._origin = self._world.start  # the frame truth and walls are shown in: where SLAM started
         self._last_truth: Pose2D | None = None
@@ -60,7 +66,7 @@ class SimSource:
     def tick(self, v_mps: float, omega_radps: float) -> SourceTick:
         tick = self._lab.tick(v_mps, omega_radps)
         self._last_truth = tick.truth.pose
-        return SourceTick(tick.frame, tick.odom, tick.truth.pose.relative_to(self._origin), tick.truth)
+        return SourceTick(tick.frame, tick.odom, tick.truth.pose.relative_to(self._origin), tick.truth, tick.laser)
 
     def restart_frame(self) -> None:
         """SLAM restarts here (a new backend): show truth and walls relative to the robot's pose now."""
