@@ -20,14 +20,14 @@ robot (rho >= 0).
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import numpy as np
 from numpy.typing import NDArray
 
 from core.depth import SlicePoints
 from core.params import LineParams
-from core.records import frozen_array, wrap_angle
+from core.records import Scan, frozen_array, wrap_angle
 
 Matrix = NDArray[np.float64]
 
@@ -93,6 +93,37 @@ def extract_lines(points: SlicePoints, params: LineParams, rng: np.random.Genera
         found.append(feature)
         remaining &= ~used
     return Lines(tuple(found))
+
+
+def scan_line_points(scan: Scan) -> SlicePoints:
+    """A robot-frame scan (the merged Kinect + laser scan) as points for `extract_lines`, in bearing order.
+
+    RANSAC samples runs of consecutive points, so the order starts after the scan's widest run of
+    beams without an endpoint (the blind spot): a wall straight behind the robot, across the
+    scan's +-pi seam, stays one run. The scan is at the laser's spacing (0.352 deg), so all of its
+    points are used: `max_points` thins the Kinect slice's 640 columns (0.09 deg) to about that.
+    """
+    r = np.asarray(scan.ranges_m, dtype=np.float64)
+    a = np.asarray(scan.angles_rad, dtype=np.float64)
+    finite = np.isfinite(r)
+    start = 0
+    if finite.any() and not finite.all():
+        missing = np.r_[~finite, ~finite]  # twice round, for a gap across the seam
+        edges = np.diff(np.r_[0, missing.astype(np.int8), 0])
+        begins, ends = np.flatnonzero(edges == 1), np.flatnonzero(edges == -1)
+        widest = int(np.argmax(np.minimum(ends - begins, r.size)))
+        start = int(ends[widest]) % r.size
+    r, a, finite = np.roll(r, -start), np.roll(a, -start), np.roll(finite, -start)
+    reach = np.where(finite, r, 0.0)
+    x = np.where(finite, reach * np.cos(a), np.nan)
+    y = np.where(finite, reach * np.sin(a), np.nan)
+    none = np.zeros(r.size, dtype=bool)
+    return SlicePoints(scan.stamp_s, -1, frozen_array(x), frozen_array(y), frozen_array(none), frozen_array(none))
+
+
+def extract_scan_lines(scan: Scan, params: LineParams, rng: np.random.Generator) -> Lines:
+    """RANSAC lines of a robot-frame scan: `extract_lines` on all its points (see `scan_line_points`)."""
+    return extract_lines(scan_line_points(scan), replace(params, max_points=0), rng)
 
 
 def fit_tls_many(sx: Matrix, sy: Matrix) -> tuple[Matrix, Matrix, Matrix]:

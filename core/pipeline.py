@@ -34,13 +34,13 @@ from core.landmark_map import (
     to_world,
 )
 from core.line_association import associate_lines, line_measurement
-from core.lines import Lines, extract_lines
+from core.lines import Lines, extract_lines, extract_scan_lines
 from core.low_obstacle_layer import LowObstacleLayer
 from core.params import SlamParams
 from core.people import PeopleModel, PersonBlob, resolve_method, segment_people
 from core.records import DepthFrame, Intrinsics, Landmark, LineLandmark, OdomDelta, Pose2D, Scan, frozen_array
 from core.scan_pipeline import BackendState, backend_pose, scan_step
-from core.scan_select import needs_laser, select_scan
+from core.scan_select import SelectedScan, needs_laser, select_scan
 from core.spikes import Spikes, spikes
 
 __all__ = ["SlamState", "StepInputs", "StepResult", "ObservationView", "step", "landmarks_of", "line_landmarks_of"]
@@ -144,8 +144,10 @@ def step(state: SlamState, inputs: StepInputs, params: SlamParams) -> tuple[Slam
     # 3. detect
     found = spikes(sliced, params.spikes) if use in ("spikes", "both") else EMPTY_SPIKES
     clock.lap("spikes_ms")
+    merged = _merged_scan(blanked, inputs, params)  # frontend.scan merged, on the frames with a laser scan
+    clock.lap("band_ms")
     rng = np.random.default_rng((state.rng_seed, state.frame_index))
-    lines = extract_lines(sliced, params.lines, rng) if use in ("lines", "both") else Lines(())
+    lines = _lines(sliced, merged, params, rng) if use in ("lines", "both") else Lines(())
     clock.lap("ransac_ms")
     # 4. associate through the predicted pose
     ranges, bearings = found.range_m, found.bearing_rad
@@ -176,7 +178,7 @@ def step(state: SlamState, inputs: StepInputs, params: SlamParams) -> tuple[Slam
     grown = grow_points(grown, ranges[unmatched], bearings[unmatched], params)
     grown = grow_lines(grown, lines.features, line_matches, params)
     clock.lap("ekf_ms")
-    scan, scan_source, grid_map = _map_scan(grown, blanked, inputs, params, clock)
+    scan, scan_source, grid_map = _map_scan(grown, blanked, inputs, params, clock, merged)
     grown = replace(grown, grid=grid_map, people=people_model)
     views = tuple(
         ObservationView(float(world_xy[i, 0]), float(world_xy[i, 1]), a.radius_m,
@@ -212,12 +214,36 @@ def _find_people(state: SlamState, inputs: StepInputs, pose: NDArray[np.float64]
     return marked, model, method, seg.people
 
 
+def _merged_scan(blanked: Blanked, inputs: StepInputs, params: SlamParams) -> SelectedScan | None:
+    """The merged Kinect + laser scan of this frame when `frontend.scan` is merged and the frame has a laser scan."""
+    if params.frontend.scan != "merged" or inputs.laser is None:
+        return None
+    kinect = band_scan(blanked, inputs.intrinsics, params.depth, params.spikes.min_range_m, params.spikes.max_range_m)
+    return select_scan("merged", kinect, inputs.laser, params.laser)
+
+
+def _lines(sliced: SlicePoints, merged: SelectedScan | None, params: SlamParams,
+           rng: np.random.Generator) -> Lines:
+    """Step 3 for lines: RANSAC on the merged scan where the frame has one, else on the Kinect slice.
+
+    With frontend.scan merged, the frames that bring a laser scan (10 Hz for a URG) find their lines
+    on the merged scan, walls behind and beside the robot included; the frames between keep the
+    slice's, so lines are observed at the camera's rate (with no lines between laser scans the lab
+    loop's ATE rose from 0.023 m to 0.034 m, seed 1).
+    """
+    if merged is None:
+        return extract_lines(sliced, params.lines, rng)
+    return extract_scan_lines(merged.in_robot_frame, params.lines, rng)
+
+
 def _map_scan(state: SlamState, blanked: Blanked, inputs: StepInputs, params: SlamParams,
-              clock: _Clock) -> tuple[Scan | None, NDArray[np.uint8] | None, grid.GridMap | None]:
+              clock: _Clock, merged: SelectedScan | None = None) -> tuple[Scan | None, NDArray[np.uint8] | None,
+                                                                         grid.GridMap | None]:
     """Step 7 for the grid: the scan of `frontend.scan` integrated along the corrected pose.
 
     The Kinect's pseudo-scan every `grid.every_frames` frames; the laser or merged scan
-    (in the robot frame) on every frame that brings a laser scan (10 Hz for a URG).
+    (in the robot frame) on every frame that brings a laser scan (10 Hz for a URG). A merged
+    scan the lines were found on already is not merged again.
     """
     # The grid changes slowly: integrating every few frames (6 Hz at the default) is as good
     # as every frame for the map and saves most of the band-scan and ray-casting cost.
@@ -228,12 +254,14 @@ def _map_scan(state: SlamState, blanked: Blanked, inputs: StepInputs, params: Sl
         return None, None, state.grid
     if not needs_laser(choice) and state.grid is not None and state.frame_index % params.grid.every_frames:
         return None, None, state.grid
-    kinect = None
-    if choice != "laser":
-        kinect = band_scan(blanked, inputs.intrinsics, params.depth, params.spikes.min_range_m,
-                           params.spikes.max_range_m)
-    chosen = select_scan(choice, kinect, inputs.laser, params.laser)
-    clock.lap("band_ms")
+    chosen = merged
+    if chosen is None:
+        kinect = None
+        if choice != "laser":
+            kinect = band_scan(blanked, inputs.intrinsics, params.depth, params.spikes.min_range_m,
+                               params.spikes.max_range_m)
+        chosen = select_scan(choice, kinect, inputs.laser, params.laser)
+        clock.lap("band_ms")
     if chosen is None:
         return None, None, state.grid
     current = state.grid if state.grid is not None else grid.empty_grid(params.grid)

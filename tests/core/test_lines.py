@@ -8,8 +8,9 @@ import numpy as np
 import pytest
 
 from core.depth import SlicePoints
-from core.lines import extract_lines, line_to_world, normalise, observe_line
+from core.lines import extract_lines, extract_scan_lines, line_to_world, normalise, observe_line, scan_line_points
 from core.params import LineParams
+from core.records import Scan, frozen_array
 
 N = 640
 BEARINGS = np.linspace(math.radians(28.5), -math.radians(28.5), N)
@@ -94,3 +95,31 @@ def test_a_line_does_not_bridge_a_gap_between_two_collinear_walls() -> None:
     for f in found:
         ys = sorted((f.y0_m, f.y1_m))
         assert not (ys[0] < -0.4 and ys[1] > 0.6), (f.y0_m, f.y1_m)
+
+
+def _box_scan(back_m: float = 1.5, side_m: float = 1.0, blind: tuple[float, float] = (0.3, 0.9)) -> Scan:
+    """A merged-like scan (1024 bins) in a corridor: walls at y = +-side_m and x = -back_m, NaN in a blind band."""
+    angles = (np.arange(1024) - 512) * (2 * math.pi / 1024)
+    c, s = np.cos(angles), np.sin(angles)
+    with np.errstate(divide="ignore"):
+        to_side = np.where(np.abs(s) > 1e-9, side_m / np.abs(s), np.inf)
+        to_back = np.where(c < -1e-9, back_m / -c, np.inf)
+    r = np.minimum(to_side, to_back)
+    r[(np.abs(angles) > blind[0]) & (np.abs(angles) < blind[1])] = np.nan  # the blind spot between the sensors
+    r[np.abs(angles) <= blind[0]] = np.inf  # nothing ahead within range
+    return Scan(0.0, frozen_array(angles), frozen_array(r), 0.02, 5.6)
+
+
+def test_scan_points_start_after_the_blind_spot_so_the_wall_behind_is_one_run() -> None:
+    points = scan_line_points(_box_scan())
+    x = np.asarray(points.x_m)
+    # the back wall (x = -1.5) is crossed by the scan's +-pi seam; in the new order its points are consecutive
+    back = np.flatnonzero(np.isfinite(x) & (np.abs(x + 1.5) < 1e-6))
+    assert back.size > 100 and np.all(np.diff(back) == 1)
+
+
+def test_lines_of_a_merged_scan_include_the_walls_behind_the_robot() -> None:
+    lines = extract_scan_lines(_box_scan(), LineParams(), np.random.default_rng(1))
+    found = {(round(f.rho_m, 2), round(math.degrees(f.alpha_rad)) % 360) for f in lines.features}
+    assert (1.5, 180) in found  # the wall behind, across the seam
+    assert (1.0, 90) in found and (1.0, 270) in found  # both side walls

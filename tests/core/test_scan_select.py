@@ -81,3 +81,16 @@ def test_the_merged_scan_holds_the_low_box_the_kinect_sees() -> None:
     x, y = pose.x_m + r * np.cos(a), pose.y_m + r * np.sin(a)
     on_box = np.isfinite(r) & (np.abs(x - cx) <= 0.25) & (np.abs(y - cy) <= 0.2)
     assert np.sum(on_box) >= 10 and set(np.unique(result.scan_source[on_box]).tolist()) == {SOURCE_KINECT}
+
+
+def test_with_the_merged_scan_the_ekf_finds_its_lines_on_it() -> None:
+    params = with_backend(SlamParams(), "ekf").with_value("frontend.scan", "merged")
+    _, results = _run(params, 7)
+    laser_frames = [r for r in results if r.scan_source is not None]
+    assert [r.scan_source is not None for r in results] == [True, False, False, True, False, False, True]
+    between = [f for r in results if r.scan_source is None for f in r.lines.features]
+    assert between and all(min(f.x0_m, f.x1_m) > 0.0 for f in between)  # the Kinect slice's, ahead
+    behind = [f for r in laser_frames for f in r.lines.features if max(f.x0_m, f.x1_m) < 0.0]
+    assert behind, "the merged scan's lines include walls behind the robot, which the Kinect never sees"
+    _, kinect = _run(params.with_value("frontend.scan", "kinect"), 7)
+    assert all(min(f.x0_m, f.x1_m) > 0.0 for r in kinect for f in r.lines.features)
