@@ -120,6 +120,8 @@ def verify(levels: Sequence[ProbabilityMap], points: FloatArray, guess: Pose2D, 
     options = MatchOptions(iterations=hector.iterations, residual_sigma=hector.residual_sigma)
     if not levels:
         return LoopCheck(i, j, guess, _no_match(guess), False, "no overlap")
+    if len(points) < MatchOptions().min_points:  # a cropped scan that saw nothing in range
+        return LoopCheck(i, j, guess, _no_match(guess), False, "too few points")
     start = correlative_seed(levels[0], points, guess, params.loop_search_m, params.loop_search_rad) \
         if params.loop_search_m > 0 or params.loop_search_rad > 0 else guess
     result = match(levels, points, start, options)

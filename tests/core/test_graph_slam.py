@@ -153,6 +153,20 @@ def test_a_different_place_is_rejected_by_the_score() -> None:
     assert not wrong.accepted and wrong.reason == "score" and wrong.result.score < PARAMS.loop_min_score
 
 
+def test_a_scan_that_saw_nothing_is_no_closure_and_no_crash() -> None:
+    """A Kinect-like crop of a laser scan can keep no beam at all: such a keyframe is never matched for a loop."""
+    truth = [Pose2D(-1.0 + 0.1 * k, 0.0, 0.0) for k in range(30)]
+    states, _ = drive(truth, yaw_scale=1.0, hector=HectorParams())
+    state = states[-1]
+    poses = np.asarray(state.graph.poses)
+    levels = candidate_submap(state.keyframes, poses, 2, len(poses) - 1, PARAMS, HectorParams(), GRID)
+    check = verify(levels, np.zeros((0, 2)), Pose2D(0.0, 0.0, 0.0), 2, 29, PARAMS, HectorParams())
+    assert not check.accepted and check.reason == "too few points"
+    blind = dataclasses.replace(room_scan(truth[-1]), ranges_m=frozen_array(np.full(180, np.nan)), stamp_s=3.0)
+    after = step(state, ScanInput(blind, OdomDelta(3.0, 0.4, 0.0, 0.0)), PARAMS, HectorParams(), GRID)
+    assert len(after.keyframes) == len(state.keyframes) + 1  # the blind scan still becomes a keyframe
+
+
 def test_reject_then_restore_gives_back_the_poses(
         loop_run: tuple[list[Pose2D], list[GraphSlamState], list[int]]) -> None:
     state = loop_run[1][-1]
