@@ -25,16 +25,16 @@ LOW_BOX = ((2.3, 3.0), (0.2, 0.15))  # resources/worlds/lab.toml: centre, half s
 TALL_BOX = ((5.2, 0.5), (0.25, 0.2))  # 0.39 m high
 OCCUPIED_BELOW = 89  # map.pgm value of p > 0.65 (occupied_thresh)
 
-# Seed 1, loop drive, ate_rmse_m.slam in m (kinect / merged; laser from the run before 7cc190a), at 5aec1b8:
-#   lab               hector 0.076 / 0.018 (laser 0.011)   rbpf 0.047 / 0.012 (laser 0.016)
-#   corridor          hector 0.047 / 0.096 (laser 4.875)   rbpf 0.267 / 0.089 (laser 8.146)   <- hector: worse
-#   featureless-room  hector 0.084 / 0.013 (laser 0.014)   rbpf 0.089 / 0.013 (laser 0.013)
-# PARTIAL: finding (b) fails for corridor + hector (not investigated; the laser alone is degenerate
-# along the corridor), so that case is left out.
-# Finding (a), "merged maps the 0.19 m box", holds in the merged scan itself (tests/core/
-# test_scan_select.py) but not in the grids (hector, rbpf, EKF): the laser's rays, 0.11 m above the
-# box, sweep its cells free from behind and the sides far more often than the Kinect's 57 degrees hit
-# it; only the laser half of (a) is asserted here.
+# Seed 1, loop drive, ate_rmse_m.slam in m (kinect / laser / merged), at b77cb9c (whole table in README.md):
+#   lab               hector 0.076 / 0.012 / 0.013   rbpf 0.053 / 0.018 / 0.019
+#   corridor          hector 0.047 / 0.108 / 0.066   rbpf 0.169 / 0.381 / 0.098   <- hector: worse
+#   featureless-room  hector 0.084 / 0.012 / 0.013   rbpf 0.119 / 0.013 / 0.013
+# PARTIAL: finding (b) still fails for corridor + hector (0.096 before b77cb9c: the Kinect's returns
+# thinned to one a bin, and the laser's beams at its field-of-view edges, where it sees the walls
+# ahead first, matched beyond the map; what is left is a lateral offset from an early heading error
+# of about 0.4 degrees), so that case is left out.
+# Finding (a), "merged maps the 0.19 m box", holds through the Kinect-only low-obstacle layer
+# (core/low_obstacle_layer.py): 19 cells hector, 15 rbpf on the loop; the laser's 0.
 MERGED_NOT_WORSE: list[tuple[str, str]] = [("lab", "hector"), ("lab", "rbpf"), ("corridor", "rbpf"),
                                            ("featureless-room", "hector"), ("featureless-room", "rbpf")]
 
