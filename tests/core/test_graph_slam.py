@@ -6,6 +6,7 @@ from __future__ import annotations
 import dataclasses
 import math
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 import pytest
@@ -131,13 +132,19 @@ def test_a_loop_closes_and_the_error_drops(loop_run: tuple[list[Pose2D], list[Gr
     assert final.finest() is not None
 
 
-def test_a_different_place_is_rejected_by_the_score() -> None:
-    """A submap of the room, matched with a scan from another room said to be at the same place."""
+def straight_run_submap() -> tuple[list[Pose2D], list[int], GraphSlamState, tuple[Any, ...]]:
+    """A 3 m straight drive through the room, and the loop-check submap around its keyframe 2."""
     truth = [Pose2D(-1.0 + 0.1 * k, 0.0, 0.0) for k in range(30)]
     states, at = drive(truth, yaw_scale=1.0, hector=HectorParams())
     state = states[-1]
     poses = np.asarray(state.graph.poses)
     levels = candidate_submap(state.keyframes, poses, 2, len(poses) - 1, PARAMS, HectorParams(), GRID)
+    return truth, at, state, tuple(levels)
+
+
+def test_a_different_place_is_rejected_by_the_score() -> None:
+    """A submap of the room, matched with a scan from another room said to be at the same place."""
+    truth, at, state, levels = straight_run_submap()
     here = truth[at[2]]  # keyframe 2 in the room's frame
     same = room_scan(here.compose(Pose2D(0.05, -0.03, 0.02)))
     other = room_scan(here, half_w=2.2, half_h=2.9, pillars=((0.5, -0.8),))
@@ -155,11 +162,7 @@ def test_a_different_place_is_rejected_by_the_score() -> None:
 
 def test_a_scan_that_saw_nothing_is_no_closure_and_no_crash() -> None:
     """A Kinect-like crop of a laser scan can keep no beam at all: such a keyframe is never matched for a loop."""
-    truth = [Pose2D(-1.0 + 0.1 * k, 0.0, 0.0) for k in range(30)]
-    states, _ = drive(truth, yaw_scale=1.0, hector=HectorParams())
-    state = states[-1]
-    poses = np.asarray(state.graph.poses)
-    levels = candidate_submap(state.keyframes, poses, 2, len(poses) - 1, PARAMS, HectorParams(), GRID)
+    truth, _, state, levels = straight_run_submap()
     check = verify(levels, np.zeros((0, 2)), Pose2D(0.0, 0.0, 0.0), 2, 29, PARAMS, HectorParams())
     assert not check.accepted and check.reason == "too few points"
     blind = dataclasses.replace(room_scan(truth[-1]), ranges_m=frozen_array(np.full(180, np.nan)), stamp_s=3.0)
