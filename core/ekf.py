@@ -262,3 +262,25 @@ def innovation_covariances(state: EkfState, range_m: float, bearing_rad: float,
     expected_bearing = np.arctan2(d[:, 1], d[:, 0]) - pose[2]
     residual = np.stack([range_m - r, (bearing_rad - expected_bearing + math.pi) % (2 * math.pi) - math.pi], axis=1)
     return residual, S
+
+
+def remove_landmark(state: EkfState, index: int) -> EkfState:
+    """The state without landmark `index`: its two rows and columns dropped (marginalised out)."""
+    a = 3 + 2 * index
+    keep = np.r_[0:a, a + 2: state.x.size]
+    return EkfState(frozen_array(state.x[keep].copy()), frozen_array(state.P[np.ix_(keep, keep)].copy()))
+
+
+def merge_landmarks(state: EkfState, keep: int, drop: int, sigma_m: float = 1e-4) -> EkfState:
+    """Fuse landmark `drop` into `keep`: the update "they are one point" (l_keep - l_drop = 0 +- sigma_m), then
+    `drop` marginalised out. Everything correlated with either moves with the fused estimate."""
+    n = state.x.size
+    a, b = 3 + 2 * keep, 3 + 2 * drop
+    H = np.zeros((2, n))
+    H[:, a: a + 2] = np.eye(2)
+    H[:, b: b + 2] = -np.eye(2)
+    residual = -(state.x[a: a + 2] - state.x[b: b + 2])
+    x, P = kf_update(state.x, state.P, residual + H @ state.x, np.eye(2) * sigma_m**2, H)
+    x = np.asarray(x, dtype=float).reshape(-1)
+    fused = EkfState(frozen_array(x), frozen_array(0.5 * (P + P.T)))
+    return remove_landmark(fused, drop)

@@ -5,7 +5,10 @@ The same filter as the depth pipeline (core/ekf.py) and the same state
 - sightings with the dataset's identities (known association: each id is one
   state landmark, created at its first sighting), or without them, associated
   by core/association.py and confirmed through tentative landmarks like the
-  depth pipeline does ("ours");
+  depth pipeline does (`observe_ours`, the spikes of a laser scan); sighting
+  logs (MRCLAM, Victoria Park) associate theirs in core/sighting_slam.py;
+- optionally with the odometry's turn and distance scales in the state
+  (`initial_state`, core/odometry_calibration.py);
 - a laser scan: `scan_to_slice` makes it the slice the spike detector reads,
   so recorded laser logs (and their Kinect-like crops) run the existing
   ekf-spikes backend.
@@ -24,6 +27,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from core import ekf
+from core import odometry_calibration as calibration
 from core.association import associate
 from core.depth import SlicePoints
 from core.landmark_map import LandmarkMeta, grow_points, to_world
@@ -66,11 +70,22 @@ class ScanStep:
 # --- motion -------------------------------------------------------------------------------------------
 
 
+def initial_state(params: SlamParams) -> SlamState:
+    """The state a landmark log starts from: with the odometry scales when `ekf.odometry_scales` says so."""
+    state = SlamState()
+    if params.ekf.odometry_scales == "estimated":
+        state = calibration.with_scales(state, params.ekf.turn_scale_sigma, params.ekf.distance_scale_sigma)
+    return state
+
+
 def predict(state: SlamState, odom: OdomDelta, params: SlamParams) -> SlamState:
     """EKF predict and the odometers (travel, turn, dead-reckoning pose) by one odometry delta."""
+    slot = calibration.scale_slot(state)
+    filt = ekf.predict(state.filter, odom, params.ekf) if slot is None else calibration.predict(
+        state.filter, slot, odom, params.ekf)
     return replace(
         state,
-        filter=ekf.predict(state.filter, odom, params.ekf),
+        filter=filt,
         travel_m=state.travel_m + math.hypot(odom.dx_m, odom.dy_m),
         turn_deg=state.turn_deg + abs(math.degrees(odom.dyaw_rad)),
         odom_pose=state.odom_pose.compose(odom.as_pose()),
@@ -119,7 +134,7 @@ def observe_known(state: SlamState, stamp_s: float, ids: Sequence[int], ranges: 
     used = set(rows)
     views = tuple(ObservationView(float(world[r, 0]), float(world[r, 1]), 0.0,
                                   int(ids[r]) if r in used else -1) for r in range(len(ids)))
-    return new_state, _step_result(stamp_s, new_state, views, diagnostics, rejected)
+    return new_state, step_result(stamp_s, new_state, views, diagnostics, rejected)
 
 
 def observe_ours(state: SlamState, stamp_s: float, ranges: Array, bearings: Array,
@@ -144,7 +159,7 @@ def observe_ours(state: SlamState, stamp_s: float, ranges: Array, bearings: Arra
     views = tuple(ObservationView(float(world[i, 0]), float(world[i, 1]), a.radius_m,
                                   state.meta[a.landmark].landmark_id if a.landmark >= 0 else -1)
                   for i, a in enumerate(matches))
-    return new_state, _step_result(stamp_s, new_state, views, diagnostics, 0)
+    return new_state, step_result(stamp_s, new_state, views, diagnostics, 0)
 
 
 def observe(state: SlamState, stamp_s: float, ids: Sequence[int] | None, ranges: Array, bearings: Array,
@@ -167,7 +182,7 @@ def _mahalanobis2(filt: ekf.EkfState, index: int, range_m: float, bearing_rad: f
     return float(residual @ np.linalg.solve(S, residual))
 
 
-def _step_result(stamp_s: float, state: SlamState, views: tuple[ObservationView, ...],
+def step_result(stamp_s: float, state: SlamState, views: tuple[ObservationView, ...],
                  diagnostics: ekf.UpdateDiagnostics, rejected: int) -> LandmarkStep:
     return LandmarkStep(stamp_s, state.pose, frozen_array(state.filter.P[:3, :3].copy()), state.odom_pose,
                         views, diagnostics.nis, diagnostics.dof, rejected)

@@ -95,6 +95,20 @@ class AssociationParams(Section):
     mahalanobis_chi2: float = param(9.21, lo=0.1, hi=100.0, step=0.1, unit="chi2", label="Mahalanobis gate")
     min_sightings: int = param(3, lo=1, hi=50, step=1, unit="frames", label="Minimum sightings")
     tentative_ttl_frames: int = param(10, lo=1, hi=1000, step=1, unit="frames", label="Tentative lifetime")
+    # Sighting logs (core/sighting_slam.py): tracks, JCBB, delayed landmarks; the depth pipeline ignores these.
+    track_gate_m: float = param(0.4, lo=0.01, hi=5.0, step=0.01, unit="m", label="Track gate")
+    track_gap_s: float = param(2.0, lo=0.0, hi=60.0, step=0.1, unit="s", label="Track gap")
+    continue_chi2: float = param(27.6, lo=0.1, hi=1000.0, step=0.1, unit="chi2", label="Track continuation gate")
+    new_landmark_chi2: float = param(18.4, lo=0.0, hi=1000.0, step=0.1, unit="chi2", label="New landmark beyond")
+    new_landmark_max_range_m: float = param(100.0, lo=0.1, hi=100.0, step=0.1, unit="m",
+                                            label="New landmarks from sightings within")
+    lone_max_yaw_sd_rad: float = param(0.2, lo=0.0, hi=3.2, step=0.01, unit="rad",
+                                       label="Lone pairing: largest heading sigma")
+    carry_s: float = param(10.0, lo=0.0, hi=120.0, step=0.5, unit="s", label="Carry unpaired tracks for")
+    carry_max: int = param(3, lo=0, hi=20, step=1, unit="tracks", label="Carried tracks at most")
+    isolation_chi2: float = param(100.0, lo=0.0, hi=10000.0, step=1.0, unit="chi2",
+                                  label="Isolated landmark: every other beyond")
+    merge_chi2: float = param(9.21, lo=0.0, hi=100.0, step=0.1, unit="chi2", label="Merge duplicate landmarks within")
 
 
 @dataclass(frozen=True, slots=True)
@@ -107,6 +121,12 @@ class EkfParams(Section):
     sigma_range_m: float = param(0.02, lo=0.0005, hi=1.0, step=0.001, unit="m", label="Range noise")
     sigma_range_per_m2: float = param(0.005, lo=0.0, hi=0.5, step=0.0005, unit="m/m^2", label="Range noise per m^2")
     sigma_bearing_rad: float = param(0.01, lo=0.0005, hi=0.5, step=0.0005, unit="rad", label="Bearing noise")
+    # Landmark logs (core/odometry_calibration.py): "estimated" keeps the odometry's turn and distance scale
+    # factors in the state, starting at 1 with these standard deviations.
+    odometry_scales: str = choice("fixed", options=("fixed", "estimated"), label="Odometry scales")
+    turn_scale_sigma: float = param(0.2, lo=0.001, hi=1.0, step=0.01, unit="", label="Turn scale prior sigma")
+    distance_scale_sigma: float = param(0.05, lo=0.001, hi=1.0, step=0.01, unit="",
+                                        label="Distance scale prior sigma")
 
 
 @dataclass(frozen=True, slots=True)
