@@ -3,8 +3,10 @@
 Laser logs run the ekf-spikes backend on every scan (optionally cropped to a
 Kinect-like view with --fov-deg / --range-m); landmark logs (MRCLAM, Victoria
 Park) run the EKF on their range/bearing sightings, with the dataset's
-identities (--association ids) or ours. Trajectory stamps are the log's own:
-one pose per scan, or per group of simultaneous sightings.
+identities (--association ids) or ours (core/sighting_slam.py), the
+odometry's scales estimated with the map. Trajectory stamps are the log's
+own (MRCLAM: less the cameras' delay): one pose per scan, or per group of
+simultaneous sightings.
 """
 
 from __future__ import annotations
@@ -25,6 +27,7 @@ import numpy as np
 
 from app.commands.common import add_param_arguments, build_params
 from app.headless import BACKENDS, with_backend
+from core import odometry_calibration as calibration
 from core.grid import GridMap
 from core.hector import ScanInput
 from core.landmark_slam import (
@@ -32,15 +35,16 @@ from core.landmark_slam import (
     DeadReckoningMap,
     LandmarkStep,
     id_repairs,
-    observe,
-    predict,
+    initial_state,
     score_by_id,
     step_scan,
 )
 from core.params import SlamParams
-from core.pipeline import SlamState, landmarks_of
+from core.pipeline import SlamState, landmarks_of, line_landmarks_of
 from core.records import OdomDelta, Pose2D, Scan
 from core.scan_pipeline import BackendState, backend_grid, backend_pose, backend_step
+from core.sighting_slam import SightingState, observe_batch
+from core.sighting_slam import predict as predict_sightings
 from drivers import export
 from drivers.logs.crop import check_fov, crop_scan, parse_range
 from drivers.logs.detect import FORMATS, open_log
@@ -59,6 +63,7 @@ LASER_SCAN_DEFAULTS = ("grid.beam_step=1",)
 LANDMARK_DEFAULTS = (
     "ekf.sigma_range_m=0.2", "ekf.sigma_range_per_m2=0.01", "ekf.sigma_bearing_rad=0.03",
     "ekf.sigma_dist_per_m=0.1", "ekf.sigma_yaw_per_rad=0.15", "ekf.sigma_yaw_per_m=0.1",
+    "ekf.odometry_scales=estimated",
     "association.gate=mahalanobis", "association.mahalanobis_chi2=9.21",
     "association.l=0.3", "association.min_sightings=3", "association.tentative_ttl_frames=100",
 )
@@ -78,6 +83,8 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                         help="laser logs: the log's scans (laser, default) or a Kinect-like crop of them to "
                              "57 deg / 0.8-4 m (kinect, unless --fov-deg / --range-m say otherwise); merged needs a "
                              "Kinect, which a laser log has not")
+    parser.add_argument("--sighting-delay-s", type=float, default=None,
+                        help="MRCLAM: how late the cameras stamp their sightings, s (default: read off the log)")
     parser.add_argument("--lenient", action="store_true", help="skip and count malformed lines instead of failing")
     parser.add_argument("--max-steps", type=int, default=None, help="stop after this many scans / sighting groups")
     add_param_arguments(parser)
@@ -128,6 +135,8 @@ def run(args: argparse.Namespace) -> int:
         raise ValueError("--max-steps: expected a positive number")
     start = time.perf_counter()
     reader = open_log(args.path, args.format, args.robot, args.lenient)
+    if args.sighting_delay_s is not None and hasattr(reader, "sighting_delay_s"):
+        reader.sighting_delay_s = args.sighting_delay_s
     with reader:  # type: ignore[attr-defined]
         records = list(reader.messages())
     parse_s = time.perf_counter() - start
@@ -224,7 +233,7 @@ def run_scan_backend(records: Iterable[LogRecord], params: SlamParams, fov: floa
 
 def _run_sightings(records: list[LogRecord], association: str, params: SlamParams, total: int,
                    progress: Any) -> tuple[SlamState, LogRun]:
-    state, run_ = SlamState(), LogRun()
+    state, run_ = SightingState(initial_state(params)), LogRun()
     odom: OdomDelta | None = None
     batch: list[LandmarkSighting] = []
 
@@ -234,13 +243,13 @@ def _run_sightings(records: list[LogRecord], association: str, params: SlamParam
             return
         t0 = time.perf_counter()
         if odom is not None:
-            state = predict(state, odom, params)
+            state = predict_sightings(state, odom, params)
             odom = None
         ids = [s.landmark_id for s in batch]
         ranges = np.array([s.range_m for s in batch])
         bearings = np.array([s.bearing_rad for s in batch])
-        state, step = observe(state, batch[0].stamp_s, ids if association == "ids" else None,
-                              ranges, bearings, association, params)
+        state, step = observe_batch(state, batch[0].stamp_s, ids if association == "ids" else None,
+                                    ranges, bearings, association, params)
         run_.add(step, 1e3 * (time.perf_counter() - t0))
         run_.sightings += len(batch)
         if association == "ours":
@@ -265,7 +274,7 @@ def _run_sightings(records: list[LogRecord], association: str, params: SlamParam
             odom = record if odom is None else odom.combined(record)
     if len(run_.stamps_s) < total:
         flush()
-    return state, run_
+    return state.slam, run_
 
 
 def landmark_rmse(state: SlamState, run_: LogRun, truth: tuple[LandmarkTruth, ...],
@@ -275,27 +284,33 @@ def landmark_rmse(state: SlamState, run_: LogRun, truth: tuple[LandmarkTruth, ..
     With our association a SLAM landmark is scored against the surveyed
     landmark whose id most of its associated sightings carried; duplicates
     of one landmark all count, landmarks never re-associated are left out
-    (and counted).
+    (and counted). Swaps in the dataset's id table (`id_repairs`) are found
+    on the best-supported landmark of each id, for both associations.
     """
     surveyed = {t.landmark_id: (t.x_m, t.y_m) for t in truth}
     est: list[tuple[float, float]] = []
     ids: list[int] = []
+    support: list[int] = []
     unlabelled = 0
     for lm in landmarks_of(state):
-        lid = lm.landmark_id
+        lid, votes = lm.landmark_id, lm.observations
         if association == "ours":
             counts = run_.labels.get(lm.landmark_id)
-            lid = counts.most_common(1)[0][0] if counts else -1
+            lid, votes = counts.most_common(1)[0] if counts else (-1, 0)
         if lid in surveyed:
             est.append((lm.x_m, lm.y_m))
             ids.append(lid)
+            support.append(votes)
         else:
             unlabelled += 1
     odom_map = run_.dead_reckoning.positions()
     odom_ids = [i for i in sorted(odom_map) if i in surveyed]
     slam_xy = np.array(est).reshape(-1, 2)
     odom_xy = np.array([odom_map[i] for i in odom_ids]).reshape(-1, 2)
-    repairs = id_repairs(slam_xy, ids, surveyed) if association == "ids" else {}
+    # Our association may map a landmark twice; the id table's swaps are read off the best-supported one of each.
+    strongest = {lid: k for k, lid in sorted(enumerate(ids), key=lambda kv: support[kv[0]])}
+    keep = sorted(strongest.values())
+    repairs = id_repairs(slam_xy[keep], [ids[k] for k in keep], surveyed)
     if repairs:
         log.warning("the map places these landmarks at each other's surveyed position; scored with the ids "
                     "repaired (log id: surveyed id): %s", repairs)
@@ -321,7 +336,7 @@ def _summary(args: argparse.Namespace, reader: Any, run_: LogRun, state: SlamSta
         "wall_s": round(wall_s, 3),
         "parse_s": round(parse_s, 3),
         "slam_s": round(slam_s, 3),
-        "landmarks": len(state.meta),
+        "landmarks": len(landmarks_of(state)) + len(line_landmarks_of(state)),
         # No pose ground truth in these logs: score trajectories with `slamdesk relations`.
         "ate_rmse_m": nan_pair, "heading_err_pct": dict(nan_pair), "nees_mean": math.nan,
         "median_ms": {"step_ms": float(np.median(run_.step_ms)) if run_.step_ms else math.nan},
@@ -331,6 +346,11 @@ def _summary(args: argparse.Namespace, reader: Any, run_: LogRun, state: SlamSta
     }
     if association is not None:
         out.update({"association": association, "sightings": run_.sightings, "rejected_outliers": run_.rejected})
+        if getattr(reader, "sighting_delay_s", None) is not None:
+            out["sighting_delay_s"] = round(float(reader.sighting_delay_s), 3)
+        if calibration.scale_slot(state) is not None:
+            out["odometry_scales"] = dict(zip(("turn", "distance"), (round(v, 4) for v in calibration.scales(state)),
+                                              strict=True))
         if truth:
             out.update(landmark_rmse(state, run_, truth, association))
     else:

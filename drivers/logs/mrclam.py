@@ -9,6 +9,10 @@ robot may hold plain `Odometry.dat` / `Measurement.dat`.
 The stream is time ordered: each odometry velocity holds until the next
 odometry row, and the interval is split at every measurement, so each
 sighting sees the pose at its own time (`OdomDelta.from_arc` per piece).
+The cameras stamp their frames late (Dataset1 by about 0.25 s): each
+sighting is moved back by `sighting_delay_s`, by default the delay read off
+the log (core/sighting_timing.py, from the bearing changes of consecutive
+sightings against the odometry's turn; no landmark identities used).
 Barcodes map to subjects through Barcodes.dat; subjects that are not
 landmarks (the other robots, 1-5) and barcodes the dataset does not list
 (misreads) are counted in `ignored`, never passed on.
@@ -23,6 +27,7 @@ from pathlib import Path
 import numpy as np
 
 from core.records import OdomDelta, Pose2D
+from core.sighting_timing import estimate_delay
 from drivers.logs.records import LandmarkSighting, LandmarkTruth, LaserMount, LogRecord
 from drivers.logs.text import LineReader, LogFormatError, parse_floats
 
@@ -75,7 +80,8 @@ def read_landmark_truth(path: Path) -> tuple[LandmarkTruth, ...]:
 class MrclamReader:
     """`MrclamReader(folder, robot=1).messages()`: OdomDelta and LandmarkSighting records in time order."""
 
-    def __init__(self, folder: Path, robot: int | None = None, lenient: bool = False) -> None:
+    def __init__(self, folder: Path, robot: int | None = None, lenient: bool = False,
+                 sighting_delay_s: float | None = None) -> None:
         self.folder = Path(folder)
         if not self.folder.is_dir():
             raise FileNotFoundError(f"{self.folder}: not a dataset folder")
@@ -88,6 +94,8 @@ class MrclamReader:
         self.truth = read_landmark_truth(truth_path) if truth_path.is_file() else ()
         self.skipped = 0
         self.ignored: dict[str, int] = {}
+        # None: estimate it from the log in messages(); afterwards the delay used, in seconds.
+        self.sighting_delay_s = sighting_delay_s
 
     def is_landmark(self, subject: int) -> bool:
         if self.truth:
@@ -105,6 +113,7 @@ class MrclamReader:
         odom = odom[np.argsort(odom[:, 0], kind="stable")]
         meas = meas[np.argsort(meas[:, 0], kind="stable")]
         landmark_of = {b: s for b, s in self.barcodes.items() if self.is_landmark(s)}
+        meas = self._delayed(odom, meas, landmark_of)
         t = float(odom[0, 0])
         yield LaserMount(t, Pose2D(0.0, 0.0, 0.0))  # the camera sits on the robot's centre
         v = w = 0.0
@@ -132,6 +141,18 @@ class MrclamReader:
         if self.ignored.get("unknown_barcode"):
             log.warning("%s: %d sightings of barcodes not in Barcodes.dat ignored", self.measurement_path,
                         self.ignored["unknown_barcode"])
+
+    def _delayed(self, odom: np.ndarray, meas: np.ndarray, landmark_of: dict[int, int]) -> np.ndarray:
+        """The measurements moved back by the sighting delay (estimated from the landmark sightings if unset)."""
+        if self.sighting_delay_s is None:
+            mine = np.array([int(b) in landmark_of for b in meas[:, 1]], dtype=bool)
+            self.sighting_delay_s = estimate_delay(odom[:, 0], odom[:, 2], meas[mine, 0], meas[mine, 2], meas[mine, 3])
+            log.info("%s: sightings stamped %.2f s late (estimated)", self.measurement_path, self.sighting_delay_s)
+        if not self.sighting_delay_s:
+            return meas
+        moved = meas.copy()
+        moved[:, 0] -= self.sighting_delay_s
+        return moved
 
     def close(self) -> None:
         """Nothing stays open: the tables are read whole in messages()."""

@@ -1,5 +1,7 @@
 """The EKF on real Create data (UTIAS MRCLAM) against the surveyed landmarks, and the intel parse time.
 
+Both associations on MRCLAM_Dataset1 robots 1-5 and ds1_MRCLAM9_Robot3 (about 20 s a run with ours).
+
 Marked `accuracy` (long); skipped with a reason when ../shared/data is not beside the checkout.
 """
 
@@ -21,9 +23,9 @@ RUNS = [("MRCLAM_Dataset1", r) for r in (1, 2, 3, 4, 5)] + [("ds1_MRCLAM9_Robot3
 
 @pytest.mark.skipif(not MRCLAM.is_dir(), reason=f"{MRCLAM} not found")
 @pytest.mark.parametrize(("folder", "robot"), RUNS)
-# Our own association ("ours", target 0.30 m) does not meet its target yet (3.4-3.8 m on Dataset1:
-# single far sightings cannot tell landmarks 0.8-2 m apart); it is open work, not a test that passes.
-@pytest.mark.parametrize(("association", "limit_m"), [("ids", 0.20)])
+# Issue 9's targets: the dataset's ids within 0.20 m, our own association (core/sighting_slam.py) within 0.30 m,
+# both at most half the RMSE of landmarks placed by dead reckoning alone.
+@pytest.mark.parametrize(("association", "limit_m"), [("ids", 0.20), ("ours", 0.30)])
 def test_landmark_rmse_on_real_creates(tmp_path: Path, folder: str, robot: int | None, association: str,
                                        limit_m: float) -> None:
     args = ["log", str(MRCLAM / folder), "--association", association, "--quiet", "--out", str(tmp_path)]
