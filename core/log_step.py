@@ -10,30 +10,70 @@ runs on the same scan and returns the same `StepResult` the window draws:
   occupancy grid integrates the scan from the laser's pose.
 The result's depth image is `NO_DEPTH` (empty), and its slice is the scan in
 the robot frame, so the slice plot shows the laser scan.
+
+A landmark log (MRCLAM, Victoria Park) has no scan either: `sighting_step`
+runs one `SightingBatch` (simultaneous range/bearing sightings and the
+odometry since the previous batch) through the sighting EKF of
+`core.sighting_slam`, as `slamdesk log` does: predict once with the odometry,
+then observe the batch with the dataset's ids or our association. Its result
+has `NO_DEPTH` and `NO_SLICE`. With our association and a log that carries
+ids, `SightingLogState.labels` counts which dataset id each of our landmarks
+was seen as (to place the surveyed landmarks in the map frame).
 """
 
 from __future__ import annotations
 
 import math
 import time
-from dataclasses import replace
+from collections.abc import Mapping
+from dataclasses import dataclass, field, replace
 
 import numpy as np
+from numpy.typing import NDArray
 
 from core import grid
 from core.depth import Blanked, SlicePoints
 from core.hector import ScanInput
-from core.landmark_slam import scan_to_slice, step_scan
+from core.landmark_slam import initial_state, scan_to_slice, step_scan
 from core.params import SlamParams
-from core.pipeline import EMPTY_SPIKES, SlamState, StepResult, landmarks_of
+from core.pipeline import EMPTY_SPIKES, ObservationView, SlamState, StepResult, landmarks_of
 from core.records import OdomDelta, Pose2D, Scan, frozen_array
 from core.scan_pipeline import backend_covariance, backend_grid, backend_step, backend_view, map_version
+from core.sighting_slam import SightingState, observe_batch
+from core.sighting_slam import predict as predict_sightings
 from core.spikes import Spikes
 
-__all__ = ["NO_DEPTH", "has_depth", "log_step", "scan_in_robot_frame"]
+__all__ = ["NO_DEPTH", "NO_SLICE", "SightingBatch", "SightingLogState", "has_depth", "log_step",
+           "scan_in_robot_frame", "sighting_step"]
 
 NO_DEPTH = Blanked(0.0, frozen_array(np.zeros((0, 0), dtype=np.uint16)),
                    frozen_array(np.zeros((0, 0), dtype=bool)), frozen_array(np.zeros((0, 0), dtype=bool)))
+NO_SLICE = SlicePoints(0.0, -1, frozen_array(np.zeros(0)), frozen_array(np.zeros(0)),
+                       frozen_array(np.zeros(0, dtype=bool)), frozen_array(np.zeros(0, dtype=bool)))
+Labels = Mapping[int, Mapping[int, int]]  # our landmark id -> dataset id -> sightings
+
+
+@dataclass(frozen=True, slots=True)
+class SightingBatch:
+    """Simultaneous range/bearing sightings (robot frame) and the odometry since the previous batch."""
+
+    stamp_s: float
+    odom: OdomDelta | None
+    ids: tuple[int, ...]  # the dataset's landmark ids, -1 where the log gives none
+    ranges_m: NDArray[np.float64]
+    bearings_rad: NDArray[np.float64]
+
+    @property
+    def has_ids(self) -> bool:
+        return all(i >= 0 for i in self.ids)
+
+
+@dataclass(frozen=True, slots=True)
+class SightingLogState:
+    """The sighting EKF's state and, under our association, the dataset ids our landmarks were seen as."""
+
+    sightings: SightingState
+    labels: Labels = field(default_factory=dict)
 
 
 def has_depth(blanked: Blanked) -> bool:
@@ -127,6 +167,43 @@ def _backend_step(state: SlamState, odom: OdomDelta, scan: Scan, mount: Pose2D,
         scan=robot_scan, grid=grid_map, backend=backend_view(backend, params),
     )
     return new_state, result
+
+
+def sighting_step(state: SightingLogState | None, batch: SightingBatch, association: str,
+                  params: SlamParams) -> tuple[SightingLogState, StepResult]:
+    """One batch through the sighting EKF (None: the first batch, from `initial_state(params)`)."""
+    if state is None:
+        state = SightingLogState(SightingState(initial_state(params)))
+    start = time.perf_counter()
+    sightings = state.sightings
+    if batch.odom is not None:
+        sightings = predict_sightings(sightings, batch.odom, params)
+    ids = list(batch.ids)
+    sightings, step = observe_batch(sightings, batch.stamp_s, ids if association == "ids" else None,
+                                    np.asarray(batch.ranges_m), np.asarray(batch.bearings_rad), association, params)
+    labels = state.labels
+    if association == "ours" and batch.has_ids:
+        labels = _voted(labels, step.observations, batch.ids)
+    ekf_ms = 1e3 * (time.perf_counter() - start)
+    slam = sightings.slam
+    result = StepResult(
+        stamp_s=step.stamp_s, frame_index=state.sightings.slam.frame_index, blanked=NO_DEPTH, slice=NO_SLICE,
+        spikes=EMPTY_SPIKES, observations=step.observations, pose=step.pose, pose_cov=step.pose_cov,
+        odom_pose=step.odom_pose, landmarks=landmarks_of(slam), nis=step.nis, nis_dof=step.nis_dof,
+        timings_ms={"ekf_ms": ekf_ms, "pipeline_ms": ekf_ms},
+    )
+    return SightingLogState(sightings, labels), result
+
+
+def _voted(labels: Labels, views: tuple[ObservationView, ...], ids: tuple[int, ...]) -> Labels:
+    """`labels` with one more vote per associated sighting (copied where it changes: the state is shared)."""
+    out = dict(labels)
+    for view, lid in zip(views, ids, strict=True):
+        if view.landmark_id >= 0 and lid >= 0:
+            counts = dict(out.get(view.landmark_id, {}))
+            counts[lid] = counts.get(lid, 0) + 1
+            out[view.landmark_id] = counts
+    return out
 
 
 def _slice_of(scan: Scan) -> SlicePoints:
