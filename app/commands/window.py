@@ -14,6 +14,10 @@ import os
 import sys
 import tempfile
 from pathlib import Path
+from typing import TYPE_CHECKING
+
+if TYPE_CHECKING:
+    from app.window.log_options import LogOptions
 
 log = logging.getLogger(__name__)
 
@@ -35,7 +39,14 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--session", type=Path, default=None, metavar="FILE.mcap",
                         help="open a recorded session for replay (what double-clicking a .mcap file does)")
     parser.add_argument("--log", type=Path, default=None, metavar="PATH",
-                        help="open a laser log for replay (CARMEN .clf/.clf.bz2, Mines .dat, DP-SLAM .log)")
+                        help="open a log for replay: a laser log (CARMEN .clf/.clf.bz2, Mines .dat, DP-SLAM .log) or "
+                             "a landmark log folder (MRCLAM, Victoria Park)")
+    parser.add_argument("--robot", type=int, default=None, help="--log MRCLAM folder: robot number N (RobotN_*.dat)")
+    parser.add_argument("--association", default=None, choices=("ids", "ours"),
+                        help="--log landmark log: the dataset's ids or our association (default: ids when it has them)")
+    parser.add_argument("--lenient", action="store_true", help="--log: skip and count malformed lines")
+    parser.add_argument("--fov-deg", type=float, default=None, help="--log laser log: keep beams within +-F/2")
+    parser.add_argument("--range-m", default=None, metavar="A:B", help="--log laser log: readings outside A..B invalid")
 
 
 def run(args: argparse.Namespace) -> int:
@@ -62,14 +73,14 @@ def run(args: argparse.Namespace) -> int:
         return _screenshot(args, params)
     from app.window.main_window import MainWindow
 
+    log_options = _log_options(args)  # bad options fail here, before a window opens
     window = MainWindow(QSettings(), params, args.tick_ms)
-    if args.session is not None and args.log is not None:
-        raise ValueError("--session and --log: open one recording at a time")
-    if args.session is not None or args.log is not None:
-        replay = args.session if args.session is not None else args.log
-        if not replay.is_file():
-            raise ValueError(f"{replay}: no such {'session' if args.session is not None else 'log'} file")
-        window.open_session(replay)  # a session (.mcap) replays as one; anything else is read as a log
+    if args.session is not None:
+        if not args.session.is_file():
+            raise ValueError(f"{args.session}: no such session file")
+        window.open_session(args.session)  # a session (.mcap) replays as one; anything else is read as a log
+    elif args.log is not None:
+        window.log_replay.open_log(args.log, log_options)
     elif args.kinect != "sim":
         if not args.port:
             raise ValueError(f"--kinect {args.kinect} needs --port (the Create's serial port)")
@@ -80,6 +91,25 @@ def run(args: argparse.Namespace) -> int:
                                             last.seed if args.seed is None else args.seed))
     window.show()
     return int(app.exec())
+
+
+def _log_options(args: argparse.Namespace) -> LogOptions | None:
+    """`--log`'s options, checked against the log (a ValueError with the reason); None without --log."""
+    from app.window.log_options import check, parse_options, probe
+
+    given = [name for name in ("robot", "association", "fov_deg", "range_m") if getattr(args, name) is not None]
+    if args.lenient:
+        given.append("lenient")
+    if args.log is None:
+        if given:
+            raise ValueError(f"--{given[0].replace('_', '-')}: only with --log PATH")
+        return None
+    if args.session is not None:
+        raise ValueError("--session and --log: open one recording at a time")
+    fov = "" if args.fov_deg is None else repr(args.fov_deg)
+    options = parse_options(args.robot, args.association, args.lenient, fov, args.range_m or "")
+    check(args.log, probe(args.log), options)
+    return options
 
 
 def _screenshot(args: argparse.Namespace, params: object) -> int:

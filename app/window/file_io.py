@@ -16,12 +16,16 @@ class _Relay(QObject):
 
     done = Signal(object)
     failed = Signal(str)
+    progress = Signal(str)
 
-    def __init__(self, on_done: Callable[[Any], None], on_failed: Callable[[str], None]) -> None:
+    def __init__(self, on_done: Callable[[Any], None], on_failed: Callable[[str], None],
+                 on_progress: Callable[[str], None] | None = None) -> None:
         super().__init__()
         self._on_done_cb, self._on_failed_cb = on_done, on_failed
         self.done.connect(self._deliver_done)
         self.failed.connect(self._deliver_failed)
+        if on_progress is not None:
+            self.progress.connect(on_progress)
 
     @Slot(object)
     def _deliver_done(self, value: object) -> None:
@@ -59,3 +63,12 @@ def run_in_pool(work: Callable[[], Any], on_done: Callable[[Any], None],
     relay = _Relay(on_done, on_failed)
     _pending.add(relay)
     QThreadPool.globalInstance().start(_Job(work, relay))
+
+
+def run_with_progress(work: Callable[[Callable[[str], None]], Any], on_done: Callable[[Any], None],
+                      on_failed: Callable[[str], None], on_progress: Callable[[str], None]) -> None:
+    """`run_in_pool` for work that reports how far it got: `work(report)`; `on_progress(text)` runs on the GUI
+    thread. To cancel, `report` may raise a ValueError: it ends as `on_failed` with its text."""
+    relay = _Relay(on_done, on_failed, on_progress)
+    _pending.add(relay)
+    QThreadPool.globalInstance().start(_Job(lambda: work(relay.progress.emit), relay))

@@ -18,6 +18,7 @@ from __future__ import annotations
 
 import bisect
 import logging
+from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -27,8 +28,9 @@ from app.commands.log import laser_steps
 from app.window.records import SourceInfo
 from app.window.source import SourceTick
 from core.records import DepthFrame, Intrinsics, OdomDelta, Pose2D, Scan, frozen_array
+from drivers.logs.detect import LogSource as LogReader
 from drivers.logs.detect import detect_format, open_log
-from drivers.logs.records import LandmarkSighting
+from drivers.logs.records import LandmarkSighting, LogRecord
 from drivers.session.mcap_format import MAGIC as MCAP_MAGIC
 
 log = logging.getLogger(__name__)
@@ -41,6 +43,8 @@ NO_FRAME = DepthFrame(0.0, frozen_array(np.zeros((0, 0), dtype=np.uint16)), None
 LOG_FILTER = ("Laser logs (*.clf *.clf.bz2 *.clf.gz *.log *.log.bz2 *.dat *.bz2 *.gz);;"
               "Sessions and laser logs (*.mcap *.clf *.clf.bz2 *.log *.dat *.bz2);;All files (*)")
 
+PROGRESS_RECORDS = 20_000
+Progress = Callable[[str], None]  # told how far a read got; raises to cancel it
 LogStep = tuple[Scan, OdomDelta, Pose2D]  # the scan (laser frame), the odometry since the last one, the mount
 
 
@@ -85,26 +89,42 @@ class LogData:
         return float(angles.min()), float(angles.max()), max(1.0, min(reach, scan.range_max_m or reach))
 
 
-def load_log(path: Path, fmt: str = "auto", lenient: bool = False) -> LogData:
-    """Read a laser log completely; a ValueError (or OSError) with a reason when it cannot be replayed."""
-    path = Path(path)
+def read_records(path: Path, fmt: str, robot: int | None = None, lenient: bool = False,
+                 progress: Progress | None = None) -> tuple[LogReader, list[LogRecord]]:
+    """Every record of a log and its (closed) reader; a ValueError (or OSError) with a reason.
+
+    `progress` hears a count every `PROGRESS_RECORDS` records; it may raise to cancel the read.
+    """
     try:
-        fmt = detect_format(path) if fmt == "auto" else fmt
-        reader = open_log(path, fmt, None, lenient)
+        reader = open_log(path, fmt, robot, lenient)
+        records: list[LogRecord] = []
         try:
-            records = list(reader.messages())
+            for record in reader.messages():
+                records.append(record)
+                if progress is not None and len(records) % PROGRESS_RECORDS == 0:
+                    progress(f"read {len(records):,} records")
         finally:
             reader.close()
-        steps = tuple(laser_steps(records, None, None))
     except (OSError, ValueError):
         raise
     except Exception as error:  # a reader tripped over something it did not expect: a reason, not a traceback
         log.exception("reading %s failed", path)
         raise ValueError(f"{path}: could not read the log ({type(error).__name__}: {error})") from error
+    return reader, records
+
+
+def load_log(path: Path, fmt: str = "auto", lenient: bool = False, fov_deg: float | None = None,
+             range_m: tuple[float, float] | None = None, progress: Progress | None = None) -> LogData:
+    """Read a laser log completely, cropped like `slamdesk log --fov-deg/--range-m` when asked; a ValueError
+    (or OSError) with a reason when it cannot be replayed."""
+    path = Path(path)
+    fmt = detect_format(path) if fmt == "auto" else fmt
+    reader, records = read_records(path, fmt, None, lenient, progress)
+    steps = tuple(laser_steps(records, fov_deg, range_m))
     if not steps:
         if any(isinstance(r, LandmarkSighting) for r in records):
-            raise ValueError(f"{path}: this log has landmark sightings but no laser scans; the window replays "
-                             "laser logs (run it with `slamdesk log`)")
+            raise ValueError(f"{path}: this log has landmark sightings but no laser scans (open it as a "
+                             "landmark log: a MRCLAM or Victoria Park folder)")
         raise ValueError(f"{path}: no laser scans in this {fmt} log")
     stamps = np.array([scan.stamp_s for scan, _, _ in steps])
     scale = 1.0 if fmt not in CLOCKLESS_FORMATS else CLOCKLESS_SCAN_S
@@ -127,14 +147,18 @@ def is_session(path: Path) -> bool:
     return Path(path).suffix.lower() == ".mcap"
 
 
+def is_session_file(path: Path) -> bool:
+    """A recorded session (MCAP) by its first bytes, whatever its name."""
+    path = Path(path)
+    if not path.is_file():
+        return False
+    with path.open("rb") as probe:
+        return probe.read(len(MCAP_MAGIC)) == MCAP_MAGIC
+
+
 def read_replay(path: Path) -> LogData | Path:
     """A log read by `load_log`, or the path itself when the file is a session (MCAP) under another name."""
-    path = Path(path)
-    if path.is_file():
-        with path.open("rb") as probe:
-            if probe.read(len(MCAP_MAGIC)) == MCAP_MAGIC:
-                return path
-    return load_log(path)
+    return Path(path) if is_session_file(path) else load_log(path)
 
 
 class LogSource:
@@ -163,7 +187,8 @@ class LogSource:
     def info(self) -> SourceInfo:
         data = self._data
         clock = "" if data.clocked else f", no clock: {CLOCKLESS_SCAN_S:g} s per scan"
-        name = f"log {data.path.name} ({data.format}, {len(data.steps)} scans{clock})"
+        skipped = f", {data.skipped_lines} bad lines skipped" if data.skipped_lines else ""
+        name = f"log {data.path.name} ({data.format}, {len(data.steps)} scans{clock}{skipped})"
         return SourceInfo(name, False, NOMINAL_INTRINSICS, None, data.duration_s)
 
     def tick(self, v_mps: float = 0.0, omega_radps: float = 0.0) -> LogTick:

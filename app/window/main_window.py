@@ -22,6 +22,7 @@ from app.window.banner import Banner
 from app.window.connect_dialog import ConnectChoice
 from app.window.depth_view import DepthView
 from app.window.keys import TeleopKeys
+from app.window.landmark_log_view import PaneSwitch
 from app.window.log_bridge import QtLogHandler
 from app.window.log_replay import LogReplay
 from app.window.log_source import is_session
@@ -106,6 +107,7 @@ class MainWindow(QMainWindow):
         self.setCentralWidget(central)
         self.depth_view = DepthView()
         self.slice_plot = SlicePlot()
+        self.slice_pane = PaneSwitch(self.slice_plot)  # a text instead, for a source with no scan (a landmark log)
         self.params = ParamPanel(params)
         self.teleop_panel = TeleopPanel(self.teleop)
         self.log_view = QPlainTextEdit()
@@ -115,7 +117,7 @@ class MainWindow(QMainWindow):
         right, left = Qt.DockWidgetArea.RightDockWidgetArea, Qt.DockWidgetArea.LeftDockWidgetArea
         bottom = Qt.DockWidgetArea.BottomDockWidgetArea
         docks: tuple[tuple[str, str, QWidget, Qt.DockWidgetArea], ...] = (
-            ("depth", "Depth", self.depth_view, right), ("slice", "Slice", self.slice_plot, right),
+            ("depth", "Depth", self.depth_view, right), ("slice", "Slice", self.slice_pane, right),
             ("teleop", "Teleop", self.teleop_panel, left), ("params", "Parameters", self.params, left),
             ("log", "Log", self.log_view, bottom))
         for name, title, widget, area in docks:
@@ -179,6 +181,7 @@ class MainWindow(QMainWindow):
         self.session.send_speed(float(self.replay_bar.speed.currentData()))
 
     def _open(self, factory: SourceFactory, stop_at_s: float | None, replay: Path | None) -> None:
+        self.log_replay.before_open(replay)  # leaving a landmark log gives the operator's parameters back
         self.teleop.stop()
         self.model.reset()
         self.record_button.setChecked(False)
@@ -283,7 +286,7 @@ class MainWindow(QMainWindow):
 
     def _draw_slice(self) -> None:
         update = self.model.latest
-        if update is not None and not self.docks["slice"].isHidden():
+        if update is not None and not self.docks["slice"].isHidden() and self.slice_pane.showing_pane:
             r = update.result
             self.slice_plot.draw(r.slice, r.spikes, r.lines, r.scan, getattr(r, "scan_source", None))
 

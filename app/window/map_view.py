@@ -16,6 +16,7 @@ from PySide6.QtWidgets import QCheckBox, QHBoxLayout, QLabel, QPushButton, QSlid
 from app.window import geometry
 from app.window.backend_layers import GraphLayer, ParticleLayer
 from app.window.grid_layer import GridLayer
+from app.window.landmark_log import LandmarkLogUpdate
 from app.window.match_quality import QualityLabel
 from app.window.model import SessionModel
 from app.window.plot_style import add_legend, cache_axes
@@ -26,6 +27,8 @@ DASH = pg.QtCore.Qt.PenStyle.DashLine
 DOT = pg.QtCore.Qt.PenStyle.DotLine
 LINE_RGB = (0, 215, 200)  # line landmarks: teal, apart from the red spikes and the blue SLAM path
 GRID_OPACITY_PERCENT = 80
+SURVEYED_RGB = (60, 220, 90)  # the ground truth's green: the surveyed landmarks are the truth of a landmark log
+SURVEYED_NAME = "surveyed landmarks (aligned)"
 
 
 PICK_PIXELS = 10  # a click this close to a loop closure selects it
@@ -108,6 +111,11 @@ class MapView(QWidget):
         item.addItem(self.line_bands)
         self.line_segments = curve(LINE_RGB, 3.0, name="line landmarks", z=7.5)
         self.landmarks = dots("o", 6, pg.mkBrush(255, 40, 40), None, "landmarks", 8)
+        # A landmark log's surveyed landmarks (aligned on the map): hollow green diamonds, under the estimates.
+        self.surveyed = pg.ScatterPlotItem(symbol="d", size=13, brush=None, pen=pg.mkPen(SURVEYED_RGB, width=2))
+        self.surveyed.setZValue(7.8)
+        item.addItem(self.surveyed)
+        self._surveyed_shown = False
         self.observations = dots("x", 8, pg.mkBrush(255, 255, 120), pg.mkPen(255, 255, 120), "observations", 9)
         self.truth_robot = curve((60, 220, 90), 1.5, z=10)
         self.robot_ellipse = curve((80, 170, 255), 1.5, DASH, z=11)
@@ -143,6 +151,7 @@ class MapView(QWidget):
             layer.setData([], [])
         self.particle_layer.clear()
         self.graph_layer.clear()
+        self._draw_surveyed(None)
 
     def set_outline(self, outline_xy: np.ndarray | None) -> None:
         if outline_xy is None:
@@ -168,6 +177,7 @@ class MapView(QWidget):
                 layer.setData(xy[:, 0], xy[:, 1])
         self.grid.draw(update.result.grid)
         self._draw_landmarks(update)
+        self._draw_surveyed(update.surveyed_xy if isinstance(update, LandmarkLogUpdate) else None)
         self._draw_lines(update)
         self._draw_robot(update)
         self._draw_backend(update)
@@ -188,6 +198,20 @@ class MapView(QWidget):
         matched = [(o.x_m, o.y_m, *where[o.landmark_id]) for o in obs if o.landmark_id in where]
         pairs = np.array(matched).reshape(-1, 4)
         self.links.setData(*geometry.pair_lines(pairs[:, :2], pairs[:, 2:]), connect="finite")
+
+    def _draw_surveyed(self, xy: np.ndarray | None) -> None:
+        """The surveyed landmarks, and their legend entry while there are any."""
+        shown = xy is not None and len(xy) > 0
+        if shown:
+            self.surveyed.setData(x=xy[:, 0], y=xy[:, 1])  # type: ignore[index]
+        elif self._surveyed_shown:
+            self.surveyed.setData(x=[], y=[])
+        if shown != self._surveyed_shown:
+            self._surveyed_shown = shown
+            if shown:
+                self.legend.addItem(self.surveyed, SURVEYED_NAME)
+            else:
+                self.legend.removeItem(SURVEYED_NAME)
 
     def _draw_lines(self, update: FrameUpdate) -> None:
         lines = update.result.line_landmarks
