@@ -28,6 +28,8 @@ import numpy as np
 from app.commands.common import add_param_arguments, build_params
 from app.headless import BACKENDS, with_backend
 from core import odometry_calibration as calibration
+from core.final_trajectory import Anchor, anchor_of, final_poses
+from core.graph_slam import GraphSlamState, optimise_now
 from core.grid import GridMap
 from core.hector import ScanInput
 from core.landmark_slam import (
@@ -216,19 +218,26 @@ def run_scan_backend(records: Iterable[LogRecord], params: SlamParams, fov: floa
     run_ = LogRun()
     odom_pose = Pose2D(0.0, 0.0, 0.0)
     backend: BackendState | None = None
+    anchors: list[Anchor] = []
     for scan, delta, mount in laser_steps(records, fov, window):
         t0 = time.perf_counter()
         backend = backend_step(backend, ScanInput(scan, delta, mount), params)
         run_.step_ms.append(1e3 * (time.perf_counter() - t0))
         odom_pose = odom_pose.compose(delta.as_pose())
         run_.stamps_s.append(scan.stamp_s)
-        run_.estimate.append(backend_pose(backend))
+        anchors.append(anchor_of(backend, backend_pose(backend)))
         run_.odometry.append(odom_pose)
         if progress is not None and len(run_.stamps_s) % 50 == 0:
             progress(len(run_.stamps_s), total)
         if len(run_.stamps_s) >= total:
             break
-    return SlamState(), run_, backend_grid(backend) if backend is not None else None
+    if backend is None:
+        return SlamState(), run_, None
+    if isinstance(backend, GraphSlamState):  # the closures of the last keyframes, optimised in full
+        backend = optimise_now(backend, params.graph, params.hector, params.grid)
+    # The trajectory the finished map was built from: keyframes after the last optimisation, the best particle's path.
+    run_.estimate = final_poses(backend, anchors)
+    return SlamState(), run_, backend_grid(backend)
 
 
 def _run_sightings(records: list[LogRecord], association: str, params: SlamParams, total: int,
