@@ -6,7 +6,7 @@ State `[x, y, theta, l1x, l1y, l2x, l2y, ...]` in the start frame.
   PythonRobotics' EKF-SLAM was reported to skip.
 - update: range-bearing (points) and rho-alpha (lines, core/lines.py)
   observations stacked into one update, angle residuals wrapped, Joseph-form
-  covariance (filterpy.kalman.update).
+  covariance (filterpy.kalman.update's, computed for a sparse H).
 - augment: a new landmark from one observation, with its full
   cross-covariance to everything already in the state.
 
@@ -21,7 +21,6 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
-from filterpy.kalman import update as kf_update
 from numpy.typing import NDArray
 
 from core.params import EkfParams
@@ -165,7 +164,7 @@ def predict_measurement(state: EkfState, m: Measurement) -> tuple[Matrix, Matrix
 
 
 def update_mixed(state: EkfState, measurements: list[Measurement]) -> tuple[EkfState, UpdateDiagnostics]:
-    """One stacked EKF update; angle residuals wrapped; Joseph form through filterpy."""
+    """One stacked EKF update; angle residuals wrapped; Joseph form (`sparse_joseph_update`)."""
     if not measurements:
         return state, UpdateDiagnostics(np.zeros(0), 0.0, 0)
     k = len(measurements)
@@ -180,15 +179,29 @@ def update_mixed(state: EkfState, measurements: list[Measurement]) -> tuple[EkfS
         residual[rows] = m.z - expected
         R[rows, rows] = m.R
     residual[1::2] = (residual[1::2] + math.pi) % (2 * math.pi) - math.pi
-    S = H @ state.P @ H.T + R
-    nis = float(residual @ np.linalg.solve(S, residual))
-    # filterpy's linear update computes y = z - H x; hand it z = residual + H x so that
-    # y is our wrapped non-linear residual, and keep its Joseph-form covariance.
-    x, P = kf_update(state.x, state.P, residual + H @ state.x, R, H)
-    x = np.asarray(x, dtype=float).reshape(-1)
+    x, P, nis = sparse_joseph_update(state.x, state.P, residual, R, H)
     x[2] = wrap_angle(float(x[2]))
-    P = 0.5 * (P + P.T)
     return EkfState(frozen_array(x), frozen_array(P)), UpdateDiagnostics(frozen_array(residual), nis, 2 * k)
+
+
+def sparse_joseph_update(x: Matrix, P: Matrix, residual: Matrix, R: Matrix, H: Matrix) -> tuple[Matrix, Matrix,
+                                                                                                 float]:
+    """The Kalman update in Joseph form, (I - KH) P (I - KH)^T + K R K^T, in O(n^2) for a sparse H.
+
+    The same covariance as filterpy's `kalman.update` (tests/core/test_ekf_jacobians.py checks it), which
+    forms the dense n x n products: O(n^3), 40 ms a sighting with 300 landmarks (Victoria Park).
+    An EKF-SLAM H touches the pose and a few landmarks, so with PH' = P H' (n x m) the same
+    expression is P - K PH'^T - PH' K^T + K S K^T. Returns x, P (symmetrised) and the NIS.
+    """
+    cols = np.flatnonzero(np.any(H != 0.0, axis=0))
+    Hc = H[:, cols]
+    PHt = P[:, cols] @ Hc.T
+    S = Hc @ PHt[cols] + R
+    K = np.linalg.solve(S, PHt.T).T
+    nis = float(residual @ np.linalg.solve(S, residual))
+    KPHt = K @ PHt.T
+    P_new = P - KPHt - KPHt.T + K @ S @ K.T
+    return x + K @ residual, 0.5 * (P_new + P_new.T), nis
 
 
 def update(state: EkfState, indices: list[int], measured: Matrix,
@@ -280,7 +293,6 @@ def merge_landmarks(state: EkfState, keep: int, drop: int, sigma_m: float = 1e-4
     H[:, a: a + 2] = np.eye(2)
     H[:, b: b + 2] = -np.eye(2)
     residual = -(state.x[a: a + 2] - state.x[b: b + 2])
-    x, P = kf_update(state.x, state.P, residual + H @ state.x, np.eye(2) * sigma_m**2, H)
-    x = np.asarray(x, dtype=float).reshape(-1)
-    fused = EkfState(frozen_array(x), frozen_array(0.5 * (P + P.T)))
+    x, P, _ = sparse_joseph_update(state.x, state.P, residual, np.eye(2) * sigma_m**2, H)
+    fused = EkfState(frozen_array(x), frozen_array(P))
     return remove_landmark(fused, drop)

@@ -20,6 +20,7 @@ search. Pure functions of the filter state; the costs are returned as data.
 
 from __future__ import annotations
 
+import functools
 import math
 from dataclasses import dataclass
 
@@ -138,8 +139,9 @@ class _Joint:
         return float(residual @ np.linalg.solve(S, residual))
 
 
+@functools.lru_cache(maxsize=256)
 def joint_gate(pairings: int, confidence: float) -> float:
-    """The chi-square bound of a hypothesis with `pairings` 2-dof pairings."""
+    """The chi-square bound of a hypothesis with `pairings` 2-dof pairings (cached: a search asks it often)."""
     return float(chi2.ppf(confidence, 2 * pairings)) if pairings else 0.0
 
 

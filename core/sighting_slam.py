@@ -51,6 +51,10 @@ from core.records import OdomDelta, Pose2D
 
 Array = NDArray[np.float64]
 MERGES_PER_BATCH = 3
+# The heading is judged against the landmarks nearest the robot: the ones it can pair with. Fewer
+# can only leave it less sure (conditioning on more never raises a variance), and the solve stays
+# small in a large map (Victoria Park: hundreds of trees).
+HEADING_LANDMARKS = 24
 
 
 @dataclass(frozen=True, slots=True)
@@ -261,7 +265,7 @@ def _joint(filt: ekf.EkfState, meta: tuple[LandmarkMeta, ...], current: Sighting
     costs = individual_costs(filt, both, params.ekf, points)
     result = jcbb(filt, both, costs, p.mahalanobis_chi2)
     pairs = [(k, j) for k, j in enumerate(result.pairs) if j != UNPAIRED] or _isolated(costs, len(current), p)
-    lost = relative_yaw_sd(filt, points) > p.lone_max_yaw_sd_rad
+    lost = relative_yaw_sd(filt, nearest(filt, points, HEADING_LANDMARKS)) > p.lone_max_yaw_sd_rad
     if len(pairs) == 1 and lost:
         pairs = []  # a lone pairing through an uncertain heading: wait for a second landmark
     novelty = costs.novelty()
@@ -318,6 +322,15 @@ def _grow(slam: SlamState, live: tuple[Track, ...], batch: _Batch, paired: dict[
         else:
             tracks.append(moved)
     return replace(slam, filter=filt, meta=tuple(meta), next_id=next_id), tuple(tracks)
+
+
+def nearest(filt: ekf.EkfState, points: NDArray[np.int64], count: int) -> NDArray[np.int64]:
+    """The `count` landmarks of `points` nearest the robot."""
+    if points.size <= count:
+        return points
+    xy = filt.x[3:].reshape(-1, 2)[points]
+    order = np.argsort(np.hypot(xy[:, 0] - filt.x[0], xy[:, 1] - filt.x[1]))[:count]
+    return np.sort(points[order])
 
 
 def relative_yaw_sd(filt: ekf.EkfState, points: NDArray[np.int64]) -> float:

@@ -116,3 +116,26 @@ def test_augment_cross_covariance_matches_linearisation() -> None:
     G_pose, _ = ekf.inverse_observation_jacobians(state.x, 2.0, 0.5)
     np.testing.assert_allclose(grown.P[3:, :3], G_pose @ state.P)
     np.testing.assert_allclose(grown.x[3:], ekf.inverse_observation(state.x, 2.0, 0.5))
+
+
+@pytest.mark.parametrize("seed", [1, 2, 3])
+def test_the_sparse_joseph_update_is_filterpys_dense_one(seed: int) -> None:
+    from filterpy.kalman import update as dense_update
+
+    rng = np.random.default_rng(seed)
+    n = 3 + 2 * 12
+    A = rng.normal(size=(n, n))
+    P = A @ A.T + n * np.eye(n)
+    x = rng.normal(size=n)
+    H = np.zeros((4, n))
+    H[:, :3] = rng.normal(size=(4, 3))
+    H[0:2, 7:9] = rng.normal(size=(2, 2))
+    H[2:4, 15:17] = rng.normal(size=(2, 2))
+    R = np.diag(rng.uniform(0.01, 0.2, size=4))
+    residual = rng.normal(size=4)
+    x_sparse, P_sparse, nis = ekf.sparse_joseph_update(x, P, residual, R, H)
+    x_dense, P_dense = dense_update(x, P, residual + H @ x, R, H)
+    np.testing.assert_allclose(x_sparse, np.asarray(x_dense).reshape(-1), atol=1e-9)
+    np.testing.assert_allclose(P_sparse, P_dense, atol=1e-9)
+    S = H @ P @ H.T + R
+    assert nis == pytest.approx(float(residual @ np.linalg.solve(S, residual)))
