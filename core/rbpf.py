@@ -4,6 +4,8 @@ Each particle carries a pose and its own grid map (tiles shared copy-on-write,
 core.tiled_grid). Between filter updates the odometry is accumulated; once
 the robot has moved `linearUpdate` or turned `angularUpdate`:
 
+0. with `scan_odometry` on, every scan between updates is matched to the tracker's map (the best
+   particle's, extended every hector map-update distance) to measure the motion since (`_track`);
 1. each particle draws a pose from GMapping's motion model (srr, srt, str, stt);
 2. the improved proposal: the scan is matched against the particle's own map
    from that draw, with the motion model as a Gaussian prior; the new pose is
@@ -30,7 +32,13 @@ from filterpy.monte_carlo import systematic_resample
 from numpy.typing import NDArray
 
 from core.grid import GridMap
-from core.hector import ScanInput, integrate_tiled, match_options, odometry_prior, sensor_points
+from core.hector import (
+    ScanInput,
+    integrate_tiled,
+    match_options,
+    odometry_prior,
+    sensor_points,
+)
 from core.params import GridParams, HectorParams, RbpfParams
 from core.records import Pose2D, wrap_angle
 from core.scan_match import MatchOptions, MatchResult, PosePrior, ProbabilityMap, match
@@ -64,7 +72,9 @@ class RbpfState:
     resamples: int = 0
     neff: float = 0.0
     last_match: MatchResult | None = None  # the best particle's, at the last update (or the last tracked scan)
-    track_levels: tuple[ProbabilityMap, ...] = ()  # the best particle's map around it, for scan odometry
+    track_levels: tuple[ProbabilityMap, ...] = ()  # the tracker's map around the robot, for scan odometry
+    track_grid: TiledGrid | None = None  # the best particle's map at the last update, extended by the tracker
+    track_anchor: Pose2D | None = None  # where (relative to that particle's pose) the tracker last extended it
 
     def best_index(self) -> int:
         return int(np.argmax([p.log_weight for p in self.particles])) if self.particles else 0
@@ -148,19 +158,18 @@ def step(state: RbpfState, inputs: ScanInput, params: RbpfParams, hector: Hector
     """Accumulate the odometry; run a filter update once the robot moved or turned enough."""
     if not state.particles:
         return _first_scan(inputs, params, hector, grid_params)
-    since = state.since_update.compose(inputs.odom.as_pose())
-    last_match = state.last_match
+    state = replace(state, since_update=state.since_update.compose(inputs.odom.as_pose()))
     if params.scan_odometry == "on" and state.track_levels:
-        since, last_match = _track(state, since, inputs, params, hector)
-    moved = math.hypot(since.x_m, since.y_m)
-    if moved < params.linearUpdate and abs(since.yaw_rad) < params.angularUpdate:
-        return replace(state, since_update=since, last_match=last_match)
-    return filter_update(replace(state, since_update=since), inputs, params, hector, grid_params)
+        state = _track(state, state.since_update, inputs, params, hector, grid_params)
+    since = state.since_update
+    if math.hypot(since.x_m, since.y_m) < params.linearUpdate and abs(since.yaw_rad) < params.angularUpdate:
+        return state
+    return filter_update(state, inputs, params, hector, grid_params)
 
 
 def _track(state: RbpfState, since: Pose2D, inputs: ScanInput, params: RbpfParams,
-           hector: HectorParams) -> tuple[Pose2D, MatchResult]:
-    """Scan odometry between filter updates: the scan matched to the best particle's map.
+           hector: HectorParams, grid_params: GridParams) -> RbpfState:
+    """Scan odometry between filter updates: the scan matched to the tracker's map (`since` updated).
 
     GMapping moves its particles by the wheels alone between updates (1 m
     apart by default). The Create's wheels turn 25 % long, and a narrow Kinect
@@ -169,14 +178,45 @@ def _track(state: RbpfState, since: Pose2D, inputs: ScanInput, params: RbpfParam
     every scan to the best map (hector's tracking, the wheels as its prior)
     keeps the accumulated motion right; the filter update still samples,
     matches and weighs every particle on its own map.
+
+    The tracker's map is the best particle's map at the last update, extended
+    with the tracked scans every `map_update_distance_m` (0.4 m). Left as it
+    was at the update, it goes stale within the 1 m to the next: in the
+    corridor (seed 1) the scan's heading information fell twentyfold over the
+    first metre, the tracker followed the Create's 1-degree heading steps
+    instead, and the filter update built a 4-degree error into every
+    particle's map, which no later scan could undo.
     """
     anchor = state.particles[state.best_index()].pose
     guess = anchor.compose(since)
     prior = odometry_prior(guess, inputs.odom, hector)
+    # Every return, also those beyond what the map reaches: cut to hector's match_range_m, corridor seed 1
+    # improved (0.144 -> 0.055 m) but seed 2 lost its heading (0.140 -> 0.261 m), which only the far side
+    # walls hold through a 57-degree view.
     points = sensor_points(inputs, hector.max_range_m)
     result = match(state.track_levels, points, guess, replace(match_options(hector), iterations=params.iterations),
                    prior)
-    return (anchor.inverse().compose(result.pose) if result.matched else since), result
+    tracked = anchor.inverse().compose(result.pose) if result.matched else since
+    state = replace(state, since_update=tracked, last_match=result)
+    return _extend_track_map(state, anchor, inputs, points, params, hector, grid_params) if result.matched else state
+
+
+def _extend_track_map(state: RbpfState, anchor: Pose2D, inputs: ScanInput, points: FloatArray, params: RbpfParams,
+                      hector: HectorParams, grid_params: GridParams) -> RbpfState:
+    """The scan into the tracker's map at the tracked pose, once that moved hector's map-update distance.
+
+    Only on distance: turning, the filter's own `angularUpdate` (0.5 rad) already refreshes the tracker's
+    map three times a quarter turn. Extended every third of the view as well, the featureless room's
+    tracker turned into its own newest scans and came out of each corner 3-4 degrees off (seed 1: 0.046
+    -> 0.110 m), where the best particle's map had held it.
+    """
+    pose = anchor.compose(state.since_update)
+    last = anchor.compose(state.track_anchor) if state.track_anchor is not None else anchor
+    if state.track_grid is None or math.hypot(pose.x_m - last.x_m, pose.y_m - last.y_m) < hector.map_update_distance_m:
+        return state
+    grid = integrate_tiled(state.track_grid, inputs.scan, pose.compose(inputs.mount), grid_params, hector.max_range_m)
+    levels = local_levels(grid, pose, points, hector.levels, params.linearUpdate + 0.5)
+    return replace(state, track_grid=grid, track_anchor=state.since_update, track_levels=levels)
 
 
 def _first_scan(inputs: ScanInput, params: RbpfParams, hector: HectorParams, grid_params: GridParams) -> RbpfState:
@@ -186,7 +226,8 @@ def _first_scan(inputs: ScanInput, params: RbpfParams, hector: HectorParams, gri
     node = PathNode(inputs.scan.stamp_s, origin, None)
     particles = tuple(Particle(origin, grid, 0.0, node) for _ in range(params.particles))
     return RbpfState(particles=particles, neff=float(params.particles),
-                     track_levels=_track_levels(particles[0], inputs, params, hector))
+                     track_levels=_track_levels(particles[0], inputs, params, hector),
+                     track_grid=grid if params.scan_odometry == "on" else None)
 
 
 def filter_update(state: RbpfState, inputs: ScanInput, params: RbpfParams, hector: HectorParams,
@@ -219,7 +260,8 @@ def filter_update(state: RbpfState, inputs: ScanInput, params: RbpfParams, hecto
     particles = _integrate(state.particles, poses, parents, log_w_new, inputs, hector, grid_params)
     best_now = particles[int(np.argmax(log_w_new))]
     return RbpfState(particles, Pose2D(0.0, 0.0, 0.0), state.updates + 1, resamples, neff, moved[best][2],
-                     _track_levels(best_now, inputs, params, hector))
+                     _track_levels(best_now, inputs, params, hector),
+                     best_now.grid if params.scan_odometry == "on" else None)
 
 
 def _track_levels(particle: Particle, inputs: ScanInput, params: RbpfParams,
@@ -269,11 +311,16 @@ def propose(particle: Particle, since: Pose2D, points: FloatArray, levels: tuple
     start = draw_from_motion(particle.pose, since, params, rng)
     result = match(levels, points, start, options, prior)
     if not result.matched or result.score < params.minimumScore:
-        return start, -0.5 * _cost_at(levels, points, start, options, prior) / params.ogain, result
+        # The motion draw is the proposal: its weight is the scan's likelihood there alone.
+        return start, -0.5 * _cost_at(levels, points, start, options) / params.ogain, result
     # The new pose is the proposal's mode, as GMapping takes its matcher's result: drawing around it
     # as well only adds jitter, since the particles already differ by their motion draws and maps.
+    # Laplace: eta = exp(-cost / 2) sqrt(det(prior information) / det(information)); the prior's share
+    # is the same for every particle, but without it a particle whose match was refused (above) and one
+    # whose match was kept were weighed on different scales.
     _, logdet = np.linalg.slogdet(result.information)
-    return result.pose, -0.5 * result.cost / params.ogain - 0.5 * logdet, result
+    _, prior_logdet = np.linalg.slogdet(prior.information)
+    return result.pose, -0.5 * result.cost / params.ogain - 0.5 * (logdet - prior_logdet), result
 
 
 def _world_information(sigmas: FloatArray, yaw_rad: float) -> FloatArray:
@@ -284,11 +331,10 @@ def _world_information(sigmas: FloatArray, yaw_rad: float) -> FloatArray:
     return np.asarray(np.linalg.inv(cov))
 
 
-def _cost_at(levels: Sequence[ProbabilityMap], points: FloatArray, pose: Pose2D, options: MatchOptions,
-             prior: PosePrior) -> float:
-    """The match objective at a pose without moving it (for a particle whose match was rejected)."""
-    fixed = MatchOptions(iterations=0, residual_sigma=options.residual_sigma, min_points=options.min_points)
-    return match(levels[-1:], points, pose, fixed, prior).cost
+def _cost_at(levels: Sequence[ProbabilityMap], points: FloatArray, pose: Pose2D, options: MatchOptions) -> float:
+    """The scan's match cost at a pose without moving it (for a particle whose match was refused)."""
+    fixed = MatchOptions(iterations=0, residual_sigma=options.residual_sigma, min_points=0)
+    return match(levels[-1:], points, pose, fixed).cost
 
 
 def local_levels(grid: TiledGrid, around: Pose2D, points: FloatArray, levels: int,

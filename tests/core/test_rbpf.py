@@ -14,6 +14,7 @@ from core import rbpf
 from core.hector import ScanInput
 from core.params import GridParams, HectorParams, RbpfParams
 from core.records import OdomDelta, Pose2D
+from core.scan_match import MatchOptions
 from core.tiled_grid import TiledGrid
 
 sys.path.insert(0, str(Path(__file__).parent))
@@ -114,3 +115,42 @@ def test_tiled_grid_round_trips_a_patch() -> None:
     assert len(written.tiles) == 1 and len(tiled.tiles) == 0
     dense = written.to_grid()
     assert dense is not None and float(np.asarray(dense.logodds).max()) == 2.0
+
+
+def test_the_tracker_extends_its_own_map_between_updates_and_leaves_the_particles_alone() -> None:
+    # A 57-degree view driven 0.8 m, short of the 1 m filter update, with wheels that read 25 % long.
+    params = RbpfParams(particles=6, seed=2)
+    hector, grid = HectorParams(), GridParams(beam_step=1)
+    fov = math.radians(57)
+    poses = [Pose2D(-1.5 + 0.05 * k, 0.1, 0.0) for k in range(17)]
+    first = ScanInput(room_scan(poses[0], beams=180, fov_rad=fov), OdomDelta(0.0, 0.0, 0.0, 0.0))
+    state = rbpf.step(rbpf.RbpfState(), first, params, hector, grid)
+    first_map = state.particles[0].grid
+    for a, b in zip(poses, poses[1:], strict=False):
+        delta = b.relative_to(a)
+        odom = OdomDelta(0.0, 1.25 * delta.x_m, delta.y_m, delta.yaw_rad)
+        state = rbpf.step(state, ScanInput(room_scan(b, beams=180, fov_rad=fov), odom), params, hector, grid)
+    assert state.updates == 0
+    assert all(p.grid is first_map for p in state.particles)  # the particles' maps wait for the update
+    assert state.track_grid is not None and state.track_grid is not first_map
+    assert state.track_anchor is not None and state.track_anchor.x_m >= hector.map_update_distance_m - 0.06
+    best = state.best_pose()
+    assert math.hypot(best.x_m - (poses[-1].x_m - poses[0].x_m), best.y_m) < 0.03
+
+
+def test_a_refused_match_and_a_kept_one_are_weighed_on_one_scale() -> None:
+    # On a map with nothing in it the scan says nothing: every pose is as likely, so a particle whose
+    # match is refused (minimumScore) and one whose match is kept must get the same weight.
+    hector = HectorParams()
+    particle = rbpf.Particle(Pose2D(0.0, 0.0, 0.0), TiledGrid(0.05), 0.0, None)
+    since = Pose2D(1.0, 0.0, 0.2)
+    points = rbpf.sensor_points(_scan_input(since, since), hector.max_range_m)
+    levels = rbpf.local_levels(particle.grid, since, points, hector.levels)
+    options = MatchOptions(iterations=4, residual_sigma=hector.residual_sigma, check_guess=False)
+    weights = []
+    for minimum in (0.0, 0.5):
+        params = RbpfParams(minimumScore=minimum)
+        _, log_weight, _ = rbpf.propose(particle, since, points, levels, params, options, np.random.default_rng(1))
+        weights.append(log_weight)
+    assert weights[0] == pytest.approx(-0.5 * len(points) / RbpfParams().ogain, rel=1e-6)
+    assert weights[1] == pytest.approx(weights[0], rel=1e-6)
