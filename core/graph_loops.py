@@ -17,14 +17,15 @@ from the estimate's relative pose. A brute-force search on the coarsest (max-poo
 `loop_search_m` x `loop_search_rad` first finds the basin, because after a long loop the
 estimate can be farther off than the Gauss-Newton matcher reaches; then the matcher refines on
 every level. A closure is accepted when the score (mean map value at the endpoints) reaches
-`loop_min_score`, the match is not degenerate, and it stayed inside the search window.
+`loop_min_score`, the match is not degenerate, and it stayed inside the search window; and, in
+a run of closures, when it agrees with the estimate the run's earlier closures made (`consistent`).
 """
 
 from __future__ import annotations
 
 import math
 from collections.abc import Sequence
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import numpy as np
 from numpy.typing import NDArray
@@ -32,6 +33,7 @@ from numpy.typing import NDArray
 from core import se2
 from core.graph_map import Keyframe, submap_levels
 from core.params import GraphParams, GridParams, HectorParams
+from core.pose_graph_records import PoseGraph
 from core.records import Pose2D, wrap_angle
 from core.scan_match import MatchOptions, MatchResult, ProbabilityMap, match
 
@@ -47,7 +49,7 @@ class LoopCheck:
     guess: Pose2D  # the estimate's pose of j in i's frame
     result: MatchResult
     accepted: bool
-    reason: str  # "accepted", "score", "degenerate", "unmatched", "window", "no overlap"
+    reason: str  # "accepted", "score", "degenerate", "unmatched", "window", "no overlap", "inconsistent"
 
 
 def position_candidates(poses: FloatArray, travel_m: FloatArray, j: int, params: GraphParams) -> list[int]:
@@ -126,6 +128,28 @@ def verify(levels: Sequence[ProbabilityMap], points: FloatArray, guess: Pose2D, 
         if params.loop_search_m > 0 or params.loop_search_rad > 0 else guess
     result = match(levels, points, start, options)
     return LoopCheck(i, j, guess, result, *_verdict(result, guess, levels[0].resolution_m, params, hector))
+
+
+def consistent(check: LoopCheck, graph: PoseGraph, params: GraphParams) -> LoopCheck:
+    """An accepted closure, rejected ("inconsistent") when it contradicts the closures just before it.
+
+    Closures come in runs while the robot retraces old ground, and the graph is optimised after
+    each accepted one, so within a run the estimate already agrees with the old map: a true
+    closure moves the new keyframe by little. Where the overlap ends (the robot turns away, the
+    view narrows) a match can slide along a corridor or onto a neighbouring wall and still score
+    well; it would drag the graph by its whole slide (office log, Kinect-like crop: 0.3-1.0 m
+    against a run of 1-5 cm closures). The first closure of a run (none accepted in the last
+    `loop_run_keyframes` keyframes) may make any correction its verification allows.
+    """
+    if not check.accepted or params.loop_run_keyframes == 0:
+        return check
+    recent = any(e.kind == "loop" and e.enabled and e.j >= check.j - params.loop_run_keyframes
+                 for e in graph.edges)
+    correction = check.result.pose.relative_to(check.guess)
+    if recent and (math.hypot(correction.x_m, correction.y_m) > params.loop_run_shift_m
+                   or abs(correction.yaw_rad) > params.loop_run_turn_rad):
+        return replace(check, accepted=False, reason="inconsistent")
+    return check
 
 
 def _verdict(result: MatchResult, guess: Pose2D, coarse_m: float, params: GraphParams,

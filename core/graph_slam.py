@@ -32,6 +32,7 @@ from core.backend_view import EDGE_LOOP, EDGE_ODOM, EDGE_REJECTED, BackendView
 from core.graph_loops import (
     LoopCheck,
     candidate_submap,
+    consistent,
     edge_information,
     position_candidates,
     random_candidates,
@@ -185,7 +186,7 @@ def close_loops(state: GraphSlamState, params: GraphParams, hector: HectorParams
     for i in candidates:
         levels = candidate_submap(state.keyframes, poses, i, newest, params, hector, grid)
         guess = graph.pose(j).relative_to(graph.pose(i))
-        check = verify(levels, state.keyframes[j].points, guess, i, j, params, hector)
+        check = consistent(verify(levels, state.keyframes[j].points, guess, i, j, params, hector), graph, params)
         checks.append(check)
         if check.accepted:
             z = check.result.pose

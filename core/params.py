@@ -352,6 +352,12 @@ class GraphParams(Section):
     loop_search_m: float = param(0.4, lo=0.0, hi=5.0, step=0.05, unit="m", label="Loop match search window")
     loop_search_rad: float = param(0.2, lo=0.0, hi=1.5, step=0.01, unit="rad", label="Loop match search angle")
     loop_min_score: float = param(0.7, lo=0.0, hi=1.0, step=0.01, unit="", label="Loop closure minimum score")
+    # In a run of closures (one accepted in the last loop_run_keyframes), a closure that would move the
+    # keyframe by more than this against the estimate is a slid match (core/graph_loops.consistent).
+    loop_run_keyframes: int = param(10, lo=0, hi=1000, step=1, unit="keyframes", label="Closure run length (0 = off)")
+    loop_run_shift_m: float = param(0.15, lo=0.0, hi=5.0, step=0.01, unit="m", label="Closure in a run: largest shift")
+    loop_run_turn_rad: float = param(0.05, lo=0.0, hi=1.5, step=0.005, unit="rad",
+                                     label="Closure in a run: largest turn")
     loop_information_scale: float = param(0.05, lo=1e-4, hi=10.0, step=1e-3, unit="x match",
                                           label="Loop edge information scale")
     optimise_every: int = param(0, lo=0, hi=10000, step=1, unit="keyframes",
