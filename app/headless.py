@@ -5,13 +5,15 @@ from __future__ import annotations
 import logging
 import math
 from collections.abc import Callable, Iterable, Iterator
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 
 from core import metrics
+from core.final_trajectory import Anchor, anchor_of_slam, final_poses
+from core.graph_slam import GraphSlamState, optimise_now
 from core.params import SlamParams
 from core.people import MaskScore, human_mask_scores
 from core.pipeline import SlamState, StepInputs, StepResult, landmarks_of, step
@@ -94,10 +96,12 @@ def run_stream(inputs: Iterable[FrameInput], params: SlamParams, total: int | No
     camera = camera or KinectModel()
     state = SlamState()
     record = RunRecord()
+    anchors: list[Anchor] = []
     for index, item in enumerate(inputs):
         if item.params is not None:
             params = item.params
         state, result = step(state, StepInputs(item.frame, item.odom, item.intrinsics, item.laser), params)
+        anchors.append(anchor_of_slam(state, result.pose))
         visible = visible_landmarks(result, camera.hfov_deg, camera.min_range_m, camera.max_range_m)
         record.add(result, item.truth, visible)
         record.people_method = result.people_method
@@ -106,7 +110,19 @@ def run_stream(inputs: Iterable[FrameInput], params: SlamParams, total: int | No
                                                                 np.asarray(item.frame.player_index) > 0))
         if progress is not None:
             progress(index + 1, total or index + 1)
-    return record, state
+    return record, finish(state, record, anchors, params)
+
+
+def finish(state: SlamState, record: RunRecord, anchors: list[Anchor], params: SlamParams) -> SlamState:
+    """The end of a run: a graph optimised once more, and the trajectory as the finished map has it
+    (core/final_trajectory.py: keyframes after the last optimisation, the best particle's path)."""
+    backend = state.scan_backend
+    if isinstance(backend, GraphSlamState):
+        backend = optimise_now(backend, params.graph, params.hector, params.grid)
+        state = replace(state, scan_backend=backend)
+    if backend is not None:
+        record.estimate = final_poses(backend, anchors)
+    return state
 
 
 def sim_frames(lab: SimLab, script: DriveScript, seconds: float,

@@ -26,6 +26,7 @@ from core import graph_slam, rbpf
 from core.records import Pose2D
 
 if TYPE_CHECKING:
+    from core.pipeline import SlamState
     from core.scan_pipeline import BackendState
 
 
@@ -50,6 +51,17 @@ def anchor_of(state: BackendState, online: Pose2D) -> Anchor:
             return Anchor(online)
         return Anchor(online, best.path.stamp_s, state.since_update)
     return Anchor(online)
+
+
+def anchor_of_slam(state: SlamState, online: Pose2D) -> Anchor:
+    """`anchor_of` for the whole pipeline: a scan backend's anchor, with the odometry not yet matched."""
+    backend = state.scan_backend
+    if backend is None:
+        return Anchor(online)
+    anchor = anchor_of(backend, online)
+    if anchor.key is None or state.pending_odom is None:
+        return anchor
+    return Anchor(online, anchor.key, anchor.motion.compose(state.pending_odom.as_pose()))
 
 
 def final_poses(state: BackendState, anchors: Sequence[Anchor]) -> list[Pose2D]:
