@@ -6,9 +6,9 @@ with its true path and relations. Each backend runs through `slamdesk log`, full
 Kinect-like crop, and is scored with `slamdesk relations` (Kuemmerle et al. 2009) and the ATE
 after a rigid 2D alignment to the true path. Marked `accuracy`: `.ci/run` runs it as its own step.
 
-Measured (seed 1; seeds 2 and 3 in the README), relation error mean / ATE in m:
-hector 0.012 / 0.033, rbpf 0.010 / 0.024, graph 0.069 / 0.174 with the full scan; with the crop
-hector 0.30 / 1.07, rbpf 0.16 / 0.34, graph 0.20 / 0.60. Dead reckoning: 3.99 / 12.4.
+Measured (seed 1, at e2a9fe4, the final trajectories of core/final_trajectory.py), relation error
+mean / ATE in m: hector 0.012 / 0.033, rbpf 0.009 / 0.045, graph 0.014 / 0.051 with the full scan;
+with the crop hector 0.30 / 1.07, rbpf 0.029 / 0.173, graph 0.015 / 0.066. Dead reckoning: 3.99 / 12.4.
 """
 
 from __future__ import annotations
@@ -27,8 +27,8 @@ from drivers.logs.relations import read_tum
 pytestmark = pytest.mark.accuracy
 CROP = ["--fov-deg", "57", "--range-m", "0.6:6"]
 # (relation error mean, aligned ATE) limits, m: about twice what seed 1 measures, so a regression shows.
-LIMITS = {("hector", "full"): (0.02, 0.05), ("rbpf", "full"): (0.03, 0.10), ("graph", "full"): (0.12, 0.30),
-          ("hector", "crop"): (0.45, 1.50), ("rbpf", "crop"): (0.30, 0.70), ("graph", "crop"): (0.30, 0.90)}
+LIMITS = {("hector", "full"): (0.02, 0.05), ("rbpf", "full"): (0.03, 0.10), ("graph", "full"): (0.04, 0.15),
+          ("hector", "crop"): (0.45, 1.50), ("rbpf", "crop"): (0.08, 0.40), ("graph", "crop"): (0.05, 0.20)}
 _RUNS: dict[tuple[str, str], dict[str, Any]] = {}
 
 
