@@ -27,7 +27,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from app.commands.log import LANDMARK_DEFAULTS
-from app.window.log_source import NO_FRAME, NOMINAL_INTRINSICS, EndOfLogError
+from app.window.log_source import NO_FRAME, NOMINAL_INTRINSICS, LogClock
 from app.window.records import FrameUpdate, SourceInfo
 from app.window.source import SourceTick
 from core.landmark_slam import robust_align_2d
@@ -184,26 +184,12 @@ def surveyed_in_map(landmarks: Sequence[Landmark], labels: Labels, association: 
     return frozen_array(xy)  # type: ignore[no-any-return]
 
 
-class LandmarkLogSource:
-    """The worker's source for a loaded landmark log; `seek` moves to the first batch at or after a time."""
+class LandmarkLogSource(LogClock):
+    """The worker's source for a loaded landmark log: one batch of simultaneous sightings a step."""
 
     def __init__(self, data: LandmarkLogData, start_s: float = 0.0) -> None:
         self._data = data
-        gaps = np.diff(np.array(data.times_s))
-        self.frame_dt_s = float(np.median(gaps)) if gaps.size and np.median(gaps) > 0 else 0.1
-        self._next = 0
-        self.position_s = 0.0
-        self.seek(start_s)
-
-    @property
-    def duration_s(self) -> float:
-        return self._data.duration_s
-
-    @property
-    def next_gap_s(self) -> float:
-        """Log seconds from the batch just handed out to the next one (0 at the end)."""
-        times, i = self._data.times_s, self._next
-        return 0.0 if i == 0 or i >= len(times) else times[i] - times[i - 1]
+        super().__init__(data.times_s, data.duration_s, start_s)
 
     def info(self) -> SourceInfo:
         data = self._data
@@ -215,21 +201,7 @@ class LandmarkLogSource:
     def tick(self, v_mps: float = 0.0, omega_radps: float = 0.0) -> SightingTick:
         """The next batch (commands are ignored: a log has no motors); EndOfLogError after the last."""
         data = self._data
-        if self._next >= len(data.batches):
-            raise EndOfLogError(f"{data.path.name}: end of the log at {self.position_s:.2f} s")
-        batch = data.batches[self._next]
-        self.position_s = data.times_s[self._next]
-        self._next += 1
+        batch = data.batches[self.advance(data.path.name)]
         odom = batch.odom if batch.odom is not None else OdomDelta(batch.stamp_s, 0.0, 0.0, 0.0)
         return SightingTick(NO_FRAME, odom, None, batch=batch, association=data.association, surveyed=data.surveyed)
-
-    def seek(self, log_s: float) -> None:
-        self._next = int(np.searchsorted(np.array(self._data.times_s), log_s - 1e-9))
-        self.position_s = self._data.times_s[min(self._next, len(self._data.times_s) - 1)]
-
-    def stop(self) -> None:
-        """A log has no motors."""
-
-    def close(self) -> None:
-        """Nothing is open: the log was read completely."""
 

@@ -161,12 +161,16 @@ def read_replay(path: Path) -> LogData | Path:
     return Path(path) if is_session_file(path) else load_log(path)
 
 
-class LogSource:
-    """The worker's source for a loaded log; `seek` moves to the first scan at or after a time."""
+class LogClock:
+    """The replay clock of a log read completely: each step's log time and where the replay is.
 
-    def __init__(self, data: LogData, start_s: float = 0.0) -> None:
-        self._data = data
-        gaps = np.diff(np.array(data.times_s))
+    Both log sources (laser and landmark logs) move through their steps by it; `seek` moves to the
+    first step at or after a time, `next_gap_s` is the wait before the next step.
+    """
+
+    def __init__(self, times_s: tuple[float, ...], duration_s: float, start_s: float = 0.0) -> None:
+        self._times_s, self._duration_s = times_s, duration_s
+        gaps = np.diff(np.array(times_s))
         self.frame_dt_s = float(np.median(gaps)) if gaps.size and np.median(gaps) > 0 else 0.1
         self._next = 0
         self.position_s = 0.0
@@ -174,15 +178,40 @@ class LogSource:
 
     @property
     def duration_s(self) -> float:
-        return self._data.duration_s
+        return self._duration_s
 
     @property
     def next_gap_s(self) -> float:
-        """Log seconds from the scan just handed out to the next one (0 at the end)."""
-        times, i = self._data.times_s, self._next
-        if i == 0 or i >= len(times):
-            return 0.0
-        return times[i] - times[i - 1]
+        """Log seconds from the step just handed out to the next one (0 at the end)."""
+        times, i = self._times_s, self._next
+        return 0.0 if i == 0 or i >= len(times) else times[i] - times[i - 1]
+
+    def seek(self, log_s: float) -> None:
+        self._next = bisect.bisect_left(self._times_s, log_s - 1e-9)
+        self.position_s = self._times_s[min(self._next, len(self._times_s) - 1)]
+
+    def advance(self, name: str) -> int:
+        """The index of the next step, the clock moved onto it; EndOfLogError after the last."""
+        if self._next >= len(self._times_s):
+            raise EndOfLogError(f"{name}: end of the log at {self.position_s:.2f} s")
+        index = self._next
+        self.position_s = self._times_s[index]
+        self._next += 1
+        return index
+
+    def stop(self) -> None:
+        """A log has no motors."""
+
+    def close(self) -> None:
+        """Nothing is open: the log was read completely."""
+
+
+class LogSource(LogClock):
+    """The worker's source for a loaded laser log."""
+
+    def __init__(self, data: LogData, start_s: float = 0.0) -> None:
+        self._data = data
+        super().__init__(data.times_s, data.duration_s, start_s)
 
     def info(self) -> SourceInfo:
         data = self._data
@@ -193,19 +222,5 @@ class LogSource:
 
     def tick(self, v_mps: float = 0.0, omega_radps: float = 0.0) -> LogTick:
         """The next scan (commands are ignored: a log has no motors); EndOfLogError after the last."""
-        if self._next >= len(self._data.steps):
-            raise EndOfLogError(f"{self._data.path.name}: end of the log at {self.position_s:.2f} s")
-        scan, odom, mount = self._data.steps[self._next]
-        self.position_s = self._data.times_s[self._next]
-        self._next += 1
+        scan, odom, mount = self._data.steps[self.advance(self._data.path.name)]
         return LogTick(NO_FRAME, odom, None, None, laser=scan, mount=mount)
-
-    def seek(self, log_s: float) -> None:
-        self._next = bisect.bisect_left(self._data.times_s, log_s - 1e-9)
-        self.position_s = self._data.times_s[min(self._next, len(self._data.times_s) - 1)]
-
-    def stop(self) -> None:
-        """A log has no motors."""
-
-    def close(self) -> None:
-        """Nothing is open: the log was read completely by `load_log`."""

@@ -3,6 +3,8 @@
 from __future__ import annotations
 
 import math
+import sys
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -11,17 +13,10 @@ from core import ekf
 from core.params import EkfParams
 from core.records import OdomDelta
 
+sys.path.insert(0, str(Path(__file__).parent))
+from finite_differences import numeric_jacobian  # noqa: E402
+
 POSES = [np.array([0.3, -1.2, 0.4]), np.array([2.0, 1.0, -2.9]), np.array([-1.0, 0.5, 3.1])]
-
-
-def numeric_jacobian(f, x: np.ndarray, eps: float = 1e-6) -> np.ndarray:
-    """Central differences, one column per input."""
-    cols = []
-    for i in range(x.size):
-        d = np.zeros_like(x)
-        d[i] = eps
-        cols.append((f(x + d) - f(x - d)) / (2 * eps))
-    return np.stack(cols, axis=1)
 
 
 @pytest.mark.parametrize("pose", POSES)

@@ -3,6 +3,8 @@
 from __future__ import annotations
 
 import math
+import sys
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -12,12 +14,11 @@ from core.lines import extract_lines, extract_scan_lines, line_to_world, normali
 from core.params import LineParams
 from core.records import Scan, frozen_array
 
+sys.path.insert(0, str(Path(__file__).parent))
+from finite_differences import numeric_jacobian  # noqa: E402
+
 N = 640
 BEARINGS = np.linspace(math.radians(28.5), -math.radians(28.5), N)
-
-
-def numeric_jacobian(f, x: np.ndarray, eps: float = 1e-6) -> np.ndarray:
-    return np.stack([(f(x + d) - f(x - d)) / (2 * eps) for d in np.eye(x.size) * eps], axis=1)
 
 
 def wall_slice(rho: float, alpha: float, rng: np.random.Generator, noise_mm_per_m2: float = 1.4) -> SlicePoints:

@@ -3,6 +3,8 @@
 from __future__ import annotations
 
 import math
+import sys
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -15,14 +17,8 @@ from core.params import EkfParams, SlamParams
 from core.pipeline import SlamState
 from core.records import OdomDelta, Pose2D
 
-
-def numeric_jacobian(f, x0: np.ndarray, eps: float = 1e-6) -> np.ndarray:  # type: ignore[no-untyped-def]
-    cols = []
-    for k in range(x0.size):
-        d = np.zeros_like(x0)
-        d[k] = eps
-        cols.append((f(x0 + d) - f(x0 - d)) / (2 * eps))
-    return np.stack(cols, axis=1)
+sys.path.insert(0, str(Path(__file__).parent))
+from finite_differences import numeric_jacobian  # noqa: E402
 
 
 @pytest.mark.parametrize("odom", [OdomDelta.from_arc(1.0, 0.4, 0.6), OdomDelta(1.0, 0.3, -0.05, -1.2)])

@@ -3,6 +3,8 @@
 from __future__ import annotations
 
 import dataclasses
+import sys
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -23,6 +25,9 @@ from core.pose_graph import (
 )
 from core.pose_graph_system import build_pattern, linear_system
 from core.records import Pose2D
+
+sys.path.insert(0, str(Path(__file__).parent))
+from finite_differences import numeric_jacobian  # noqa: E402
 
 SIGMA = (0.02, 0.005)  # metres, radians per edge
 INFO = np.diag([SIGMA[0] ** -2, SIGMA[0] ** -2, SIGMA[1] ** -2])
@@ -60,15 +65,6 @@ def square_graph(seed: int, laps: int = 1, noise: bool = True) -> tuple[np.ndarr
 
 def rmse(graph: PoseGraph, truth: np.ndarray) -> float:
     return float(np.sqrt(np.mean(np.sum((graph.poses[:, :2] - truth[:, :2]) ** 2, axis=1))))
-
-
-def numeric_jacobian(f, x: np.ndarray, eps: float = 1e-6) -> np.ndarray:
-    cols = []
-    for k in range(x.size):
-        d = np.zeros_like(x)
-        d[k] = eps
-        cols.append((f(x + d) - f(x - d)) / (2 * eps))
-    return np.stack(cols, axis=1)
 
 
 @pytest.mark.parametrize("seed", range(5))
