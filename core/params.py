@@ -305,7 +305,8 @@ class RbpfParams(Section):
     scan_odometry_noise: float = param(0.2, lo=0.01, hi=1.0, step=0.01, unit="x", label="Scan odometry noise scale")
     # Damped Gauss-Newton steps per map level for the proposal's and the scan odometry's matches (GMapping's
     # `iterations` counts hill-climbing refinements, default 5). Four is half the work of hector's eight; the office
-    # log's full scan improved (ATE 0.10 -> 0.02 m), the corridor's spread over seeds did not (0.09-0.52 m).
+    # log's full scan improved (ATE 0.10 -> 0.02 m). The corridor's spread over seeds (0.09-0.52 m) came from the
+    # tracker's frozen map, not from this; since da80792 the corridor reads 0.10-0.20 m over seeds 1-5.
     iterations: int = param(4, lo=1, hi=50, step=1, unit="", label="Match iterations per level")
     linearUpdate: float = param(1.0, lo=0.0, hi=5.0, step=0.05, unit="m", label="Linear update")  # noqa: N815
     angularUpdate: float = param(0.5, lo=0.0, hi=3.2, step=0.05, unit="rad", label="Angular update")  # noqa: N815
