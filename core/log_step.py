@@ -34,7 +34,7 @@ from numpy.typing import NDArray
 from core import grid
 from core.depth import Blanked, SlicePoints
 from core.hector import ScanInput
-from core.landmark_slam import initial_state, scan_to_slice, step_scan
+from core.landmark_slam import LandmarkStep, initial_state, scan_to_slice, step_scan
 from core.params import SlamParams
 from core.pipeline import EMPTY_SPIKES, ObservationView, SlamState, StepResult, landmarks_of
 from core.records import OdomDelta, Pose2D, Scan, frozen_array
@@ -43,8 +43,8 @@ from core.sighting_slam import SightingState, observe_batch
 from core.sighting_slam import predict as predict_sightings
 from core.spikes import Spikes
 
-__all__ = ["NO_DEPTH", "NO_SLICE", "SightingBatch", "SightingLogState", "has_depth", "log_step",
-           "scan_in_robot_frame", "sighting_step"]
+__all__ = ["NO_DEPTH", "NO_SLICE", "SightingBatch", "SightingLogState", "advance_sightings", "has_depth",
+           "log_step", "scan_in_robot_frame", "sighting_step"]
 
 NO_DEPTH = Blanked(0.0, frozen_array(np.zeros((0, 0), dtype=np.uint16)),
                    frozen_array(np.zeros((0, 0), dtype=bool)), frozen_array(np.zeros((0, 0), dtype=bool)))
@@ -169,18 +169,24 @@ def _backend_step(state: SlamState, odom: OdomDelta, scan: Scan, mount: Pose2D,
     return new_state, result
 
 
+def advance_sightings(state: SightingState, batch: SightingBatch, association: str,
+                      params: SlamParams) -> tuple[SightingState, LandmarkStep]:
+    """One batch through the sighting EKF, as `slamdesk log` and the window both run it: predict once with
+    the odometry since the previous batch, then observe the batch (with the dataset's ids under "ids")."""
+    if batch.odom is not None:
+        state = predict_sightings(state, batch.odom, params)
+    ids = list(batch.ids) if association == "ids" else None
+    return observe_batch(state, batch.stamp_s, ids, np.asarray(batch.ranges_m), np.asarray(batch.bearings_rad),
+                         association, params)
+
+
 def sighting_step(state: SightingLogState | None, batch: SightingBatch, association: str,
                   params: SlamParams) -> tuple[SightingLogState, StepResult]:
     """One batch through the sighting EKF (None: the first batch, from `initial_state(params)`)."""
     if state is None:
         state = SightingLogState(SightingState(initial_state(params)))
     start = time.perf_counter()
-    sightings = state.sightings
-    if batch.odom is not None:
-        sightings = predict_sightings(sightings, batch.odom, params)
-    ids = list(batch.ids)
-    sightings, step = observe_batch(sightings, batch.stamp_s, ids if association == "ids" else None,
-                                    np.asarray(batch.ranges_m), np.asarray(batch.bearings_rad), association, params)
+    sightings, step = advance_sightings(state.sightings, batch, association, params)
     labels = state.labels
     if association == "ours" and batch.has_ids:
         labels = _voted(labels, step.observations, batch.ids)

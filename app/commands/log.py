@@ -41,12 +41,12 @@ from core.landmark_slam import (
     score_by_id,
     step_scan,
 )
+from core.log_step import SightingBatch, advance_sightings
 from core.params import SlamParams
 from core.pipeline import SlamState, landmarks_of, line_landmarks_of
-from core.records import OdomDelta, Pose2D, Scan
+from core.records import OdomDelta, Pose2D, Scan, frozen_array
 from core.scan_pipeline import BackendState, backend_grid, backend_pose, backend_step
-from core.sighting_slam import SightingState, observe_batch
-from core.sighting_slam import predict as predict_sightings
+from core.sighting_slam import SightingState
 from drivers import export
 from drivers.logs.crop import check_fov, crop_scan, parse_range
 from drivers.logs.detect import FORMATS, open_log
@@ -196,6 +196,31 @@ def laser_steps(records: Iterable[LogRecord], fov: float | None,
             odom = None
 
 
+def sighting_batches(records: Iterable[LogRecord]) -> Iterator[SightingBatch]:
+    """Sightings grouped by stamp, each with the odometry since the previous group (None: none came)."""
+    odom: OdomDelta | None = None
+    batch: list[LandmarkSighting] = []
+    for record in records:
+        if isinstance(record, LandmarkSighting):
+            if batch and record.stamp_s != batch[0].stamp_s:
+                yield _batch(batch, odom)
+                batch, odom = [], None
+            batch.append(record)
+        elif isinstance(record, OdomDelta):
+            if batch:
+                yield _batch(batch, odom)
+                batch, odom = [], None
+            odom = record if odom is None else odom.combined(record)
+    if batch:
+        yield _batch(batch, odom)
+
+
+def _batch(sightings: list[LandmarkSighting], odom: OdomDelta | None) -> SightingBatch:
+    return SightingBatch(sightings[0].stamp_s, odom, tuple(s.landmark_id for s in sightings),
+                         frozen_array(np.array([s.range_m for s in sightings])),
+                         frozen_array(np.array([s.bearing_rad for s in sightings])))
+
+
 def _run_scans(records: Iterable[LogRecord], params: SlamParams, fov: float | None,
                window: tuple[float, float] | None, total: int, progress: Any) -> tuple[SlamState, LogRun]:
     state, run_ = SlamState(), LogRun()
@@ -243,46 +268,22 @@ def run_scan_backend(records: Iterable[LogRecord], params: SlamParams, fov: floa
 def _run_sightings(records: list[LogRecord], association: str, params: SlamParams, total: int,
                    progress: Any) -> tuple[SlamState, LogRun]:
     state, run_ = SightingState(initial_state(params)), LogRun()
-    odom: OdomDelta | None = None
-    batch: list[LandmarkSighting] = []
-
-    def flush() -> None:
-        nonlocal state, odom, batch
-        if not batch:
-            return
-        t0 = time.perf_counter()
-        if odom is not None:
-            state = predict_sightings(state, odom, params)
-            odom = None
-        ids = [s.landmark_id for s in batch]
-        ranges = np.array([s.range_m for s in batch])
-        bearings = np.array([s.bearing_rad for s in batch])
-        state, step = observe_batch(state, batch[0].stamp_s, ids if association == "ids" else None,
-                                    ranges, bearings, association, params)
-        run_.add(step, 1e3 * (time.perf_counter() - t0))
-        run_.sightings += len(batch)
-        if association == "ours":
-            for view, lid in zip(step.observations, ids, strict=True):
-                if view.landmark_id >= 0 and lid >= 0:
-                    run_.labels.setdefault(view.landmark_id, Counter())[lid] += 1
-        if all(i >= 0 for i in ids):
-            run_.dead_reckoning = run_.dead_reckoning.add(step.odom_pose, ids, ranges, bearings)
-        batch = []
-        if progress is not None and len(run_.stamps_s) % 200 == 0:
-            progress(len(run_.stamps_s), total)
-
-    for record in records:
+    for batch in sighting_batches(records):
         if len(run_.stamps_s) >= total:
             break
-        if isinstance(record, LandmarkSighting):
-            if batch and record.stamp_s != batch[0].stamp_s:
-                flush()
-            batch.append(record)
-        elif isinstance(record, OdomDelta):
-            flush()
-            odom = record if odom is None else odom.combined(record)
-    if len(run_.stamps_s) < total:
-        flush()
+        t0 = time.perf_counter()
+        state, step = advance_sightings(state, batch, association, params)
+        run_.add(step, 1e3 * (time.perf_counter() - t0))
+        run_.sightings += len(batch.ids)
+        if association == "ours":
+            for view, lid in zip(step.observations, batch.ids, strict=True):
+                if view.landmark_id >= 0 and lid >= 0:
+                    run_.labels.setdefault(view.landmark_id, Counter())[lid] += 1
+        if batch.has_ids:
+            run_.dead_reckoning = run_.dead_reckoning.add(step.odom_pose, list(batch.ids),
+                                                          np.asarray(batch.ranges_m), np.asarray(batch.bearings_rad))
+        if progress is not None and len(run_.stamps_s) % 200 == 0:
+            progress(len(run_.stamps_s), total)
     return state.slam, run_
 
 

@@ -19,14 +19,14 @@ the ids most of a landmark's sightings carried), as the landmark RMSE of
 
 from __future__ import annotations
 
-from collections.abc import Callable, Iterable, Iterator, Sequence
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
 from numpy.typing import NDArray
 
-from app.commands.log import LANDMARK_DEFAULTS
+from app.commands.log import LANDMARK_DEFAULTS, sighting_batches
 from app.window.log_source import NO_FRAME, NOMINAL_INTRINSICS, LogClock
 from app.window.records import FrameUpdate, SourceInfo
 from app.window.source import SourceTick
@@ -34,7 +34,7 @@ from core.landmark_slam import robust_align_2d
 from core.log_step import Labels, SightingBatch
 from core.params import SlamParams
 from core.records import Landmark, OdomDelta, Pose2D, frozen_array
-from drivers.logs.records import LandmarkSighting, LandmarkTruth, LogRecord
+from drivers.logs.records import LandmarkTruth, LogRecord
 
 Progress = Callable[[str], None]
 ASSOCIATIONS = ("ids", "ours")
@@ -65,31 +65,6 @@ class LandmarkLogData:
     def title(self) -> str:
         """`MRCLAM_Dataset1 robot 1`, or the folder's name."""
         return f"{self.path.name} robot {self.robot}" if self.robot is not None else self.path.name
-
-
-def sighting_batches(records: Iterable[LogRecord]) -> Iterator[SightingBatch]:
-    """Sightings grouped by stamp, each with the odometry since the previous group (None: none came)."""
-    odom: OdomDelta | None = None
-    batch: list[LandmarkSighting] = []
-    for record in records:
-        if isinstance(record, LandmarkSighting):
-            if batch and record.stamp_s != batch[0].stamp_s:
-                yield _batch(batch, odom)
-                batch, odom = [], None
-            batch.append(record)
-        elif isinstance(record, OdomDelta):
-            if batch:
-                yield _batch(batch, odom)
-                batch, odom = [], None
-            odom = record if odom is None else odom.combined(record)
-    if batch:
-        yield _batch(batch, odom)
-
-
-def _batch(sightings: list[LandmarkSighting], odom: OdomDelta | None) -> SightingBatch:
-    return SightingBatch(sightings[0].stamp_s, odom, tuple(s.landmark_id for s in sightings),
-                         frozen_array(np.array([s.range_m for s in sightings])),
-                         frozen_array(np.array([s.bearing_rad for s in sightings])))
 
 
 def grouped(path: Path, fmt: str, robot: int | None, association: str | None, records: Sequence[LogRecord],
