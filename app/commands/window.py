@@ -51,6 +51,8 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
 def run(args: argparse.Namespace) -> int:
     if args.screenshot is not None:
+        if args.log is not None or args.session is not None:
+            raise ValueError("--screenshot renders the simulated lab; it cannot be combined with --log or --session")
         if not math.isfinite(args.seconds) or args.seconds <= 0:
             raise ValueError(f"--seconds: expected a positive number, got {args.seconds}")
         if not (os.environ.get("DISPLAY") or os.environ.get("WAYLAND_DISPLAY")) or sys.platform == "win32":

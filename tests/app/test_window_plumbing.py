@@ -5,6 +5,7 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 
+import pytest
 from PySide6.QtCore import QSettings, Qt
 
 from app.commands import window as window_command
@@ -88,3 +89,13 @@ def test_export_writes_map_trajectories_landmarks_and_a_picture(qtbot, window, t
     lines = (folder / "trajectory_est.tum").read_text().splitlines()
     assert lines and len(lines[0].split()) == 8
     assert (folder / "map_view.png").read_bytes()[:4] == b"\x89PNG"
+
+
+@pytest.mark.parametrize("source", [["--log", "intel.clf"], ["--session", "run.mcap"]])
+def test_screenshot_refuses_a_log_or_session_it_would_not_show(tmp_path: Path, source: list[str]) -> None:
+    parser = argparse.ArgumentParser()
+    window_command.add_arguments(parser)
+    args = parser.parse_args(["--screenshot", str(tmp_path / "shot.png"), *source])
+    with pytest.raises(ValueError, match="simulated lab"):
+        window_command.run(args)
+    assert not (tmp_path / "shot.png").exists()
