@@ -146,8 +146,6 @@ def run_sim(lab: SimLab, script: DriveScript, seconds: float, params: SlamParams
 def summarise(record: RunRecord, state: SlamState, wall_s: float, extra: dict[str, Any],
               spike_truth_xy: np.ndarray | None = None) -> dict[str, Any]:
     """metrics.json: accuracy against the truth where the source has one, NaN where it does not."""
-    est = metrics.as_array(record.estimate)
-    odo = metrics.as_array(record.odometry)
     landmarks = landmarks_of(state)
     out: dict[str, Any] = {
         "frames": len(record.stamps_s),
@@ -158,18 +156,23 @@ def summarise(record: RunRecord, state: SlamState, wall_s: float, extra: dict[st
         "human_mask": {"method": record.people_method, "precision": record.human.precision,
                        "recall": record.human.recall},
     }
-    out.update(_truth_metrics(record, est, odo, landmarks, spike_truth_xy))
+    out.update(truth_metrics(record, landmarks, spike_truth_xy))
     out.update(extra)
     return out
 
 
-def _truth_metrics(record: RunRecord, est: np.ndarray, odo: np.ndarray, landmarks: tuple[Landmark, ...],
-                   spike_truth_xy: np.ndarray | None) -> dict[str, Any]:
+def truth_metrics(record: RunRecord, landmarks: tuple[Landmark, ...],
+                  spike_truth_xy: np.ndarray | None) -> dict[str, Any]:
+    """The accuracy part of metrics.json; NaN where the run has no truth for every frame."""
     nan_pair = {"odom": math.nan, "slam": math.nan}
-    if len(record.truth) != len(est) or not record.truth:
+    if len(record.truth) != len(record.estimate) or not record.truth:
         return {"ate_rmse_m": nan_pair, "heading_err_pct": dict(nan_pair), "nees_mean": math.nan,
                 "landmark_err_median_m": math.nan, "final_yaw_err_deg": math.nan}
-    # The estimate's frame is the robot's first pose; the truth is re-expressed in its own first pose.
+    # Each trajectory in the frame of its own first pose, as the truth: the first frame's odometry (1 cm and
+    # up to 0.3 degrees over the serial link) is not observable by any backend, and kept, it offset the whole
+    # estimate of a backend that holds its map frame (the laser's and the merged scan's held it to the end).
+    est = metrics.to_start_frame(record.estimate)
+    odo = metrics.to_start_frame(record.odometry)
     truth = metrics.to_start_frame(record.truth)
     nees = metrics.nees(est, truth, np.array(record.covariances))
     lm_err = np.zeros(0)
@@ -177,7 +180,9 @@ def _truth_metrics(record: RunRecord, est: np.ndarray, odo: np.ndarray, landmark
         first = record.truth[0]
         rel = [Pose2D(x, y, 0.0).relative_to(first) for x, y in spike_truth_xy]
         truth_xy = np.array([[p.x_m, p.y_m] for p in rel]).reshape(-1, 2)
-        lm_err = metrics.landmark_errors_m(np.array([[lm.x_m, lm.y_m] for lm in landmarks]), truth_xy)
+        start = record.estimate[0]
+        est_rel = [Pose2D(lm.x_m, lm.y_m, 0.0).relative_to(start) for lm in landmarks]
+        lm_err = metrics.landmark_errors_m(np.array([[p.x_m, p.y_m] for p in est_rel]), truth_xy)
     return {
         "ate_rmse_m": {"odom": metrics.ate_rmse_m(odo, truth), "slam": metrics.ate_rmse_m(est, truth)},
         "heading_err_pct": {"odom": metrics.heading_err_pct(odo, truth), "slam": metrics.heading_err_pct(est, truth)},

@@ -89,6 +89,25 @@ def slice_row(blanked: Blanked, k: Intrinsics, params: DepthParams) -> SlicePoin
     )
 
 
+def nearest_surface(z: NDArray[np.float32], spread_mm_per_m2: float) -> NDArray[np.float32]:
+    """Per column, the depth of the nearest surface: the mean of the samples within spread x z^2 of the nearest.
+
+    `z` holds +inf where a pixel is not in the band (NaN never counts). The nearest sample alone is
+    biased short by the noise and the disparity steps (`DepthParams.band_surface_mm_per_m2` says by how
+    much); the samples that the spread puts on the same surface average that out. Columns with nothing
+    in the band stay +inf.
+    """
+    nearest = np.min(z, axis=0)
+    if spread_mm_per_m2 <= 0.0:
+        return nearest
+    finite = np.isfinite(nearest)
+    limit = np.where(finite, nearest + np.float32(spread_mm_per_m2 * 1e-3) * nearest * nearest, -np.inf)
+    same = z <= limit[None, :]
+    count = same.sum(axis=0)
+    total = np.where(same, z, np.float32(0.0)).sum(axis=0, dtype=np.float64)
+    return np.where(count > 0, total / np.maximum(count, 1), nearest).astype(np.float32)
+
+
 def band_scan(blanked: Blanked, k: Intrinsics, params: DepthParams, range_min_m: float = 0.8,
               range_max_m: float = 4.0) -> Scan:
     """The pseudo-scan of seed 001 Eq. 7-9: per column, the nearest point between floor and ceiling.
@@ -104,7 +123,7 @@ def band_scan(blanked: Blanked, k: Intrinsics, params: DepthParams, range_min_m:
     down = (np.arange(k.height_px, dtype=np.float32)[rows] - np.float32(k.cy_px)) / np.float32(k.fy_px)
     height = np.float32(params.camera_height_m) - z * down[:, None]
     in_band = (height >= params.band_floor_m) & (height <= params.band_ceiling_m)
-    nearest = np.where(in_band, z, np.inf).min(axis=0)  # NaN compares false: never in band
+    nearest = nearest_surface(np.where(in_band, z, np.inf), params.band_surface_mm_per_m2)
     lateral = column_lateral(k)
     ranges = nearest * np.sqrt(1.0 + lateral * lateral)
     people = blanked.human[rows].any(axis=0)

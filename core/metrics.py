@@ -1,8 +1,8 @@
 """Accuracy metrics against ground truth, all in the start frame of each trajectory.
 
-Trajectories are (N, 3) arrays of x, y, yaw sampled at the same times. The
-truth is re-expressed relative to its own first pose, as the estimate starts
-at the origin: no alignment is fitted, so a wrong start heading counts.
+Trajectories are (N, 3) arrays of x, y, yaw sampled at the same times. Each
+is re-expressed relative to its own first pose (`to_start_frame`): no
+alignment is fitted, so a heading that goes wrong after the first frame counts.
 """
 
 from __future__ import annotations
@@ -23,12 +23,6 @@ def to_start_frame(poses: list[Pose2D]) -> Trajectory:
     origin = poses[0]
     rel = [p.relative_to(origin) for p in poses]
     out = np.array([[p.x_m, p.y_m, p.yaw_rad] for p in rel])
-    out[:, 2] = np.unwrap(out[:, 2])
-    return out
-
-
-def as_array(poses: list[Pose2D]) -> Trajectory:
-    out = np.array([[p.x_m, p.y_m, p.yaw_rad] for p in poses]).reshape(-1, 3)
     out[:, 2] = np.unwrap(out[:, 2])
     return out
 

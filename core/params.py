@@ -66,6 +66,12 @@ class DepthParams(Section):
     band_floor_m: float = param(0.05, lo=0.0, hi=1.0, step=0.01, unit="m", label="Band floor")
     band_ceiling_m: float = param(1.80, lo=0.1, hi=3.0, step=0.05, unit="m", label="Band ceiling")
     band_row_step: int = param(4, lo=1, hi=16, step=1, unit="rows", label="Band row step")
+    # The Kinect's depth comes in 1/8-pixel disparity steps (2.9 mm x z^2) with 1.4 mm x z^2 of noise, so a
+    # column's nearest sample over a hundred rows is the surface's lowest step: 17 mm short at 2 m, 45 mm
+    # at 4 m. Samples this close behind the nearest (x z^2) are the same surface, and the pseudo-scan takes
+    # their mean; 0 keeps seed 001's nearest sample.
+    band_surface_mm_per_m2: float = param(8.0, lo=0.0, hi=50.0, step=0.5, unit="mm/m^2",
+                                          label="Band surface depth spread")
 
     def __post_init__(self) -> None:
         Section.__post_init__(self)

@@ -1,8 +1,8 @@
 """Seed 004's findings in the simulator (issue 12): the loop drive under hector and rbpf with each scan.
 
 Each run goes through `slamdesk sim --scan S` (the serial OI link, seed 1), as the table in the
-report does. Marked `accuracy`; a run takes 2-3 minutes on two cores, so the runs of a test go
-two at a time. Only what holds is asserted here; PARTIAL below says what did not.
+report does. Marked `accuracy`; a run takes 1-3 minutes on two cores, so the runs of a test go
+two at a time.
 """
 
 from __future__ import annotations
@@ -25,18 +25,16 @@ LOW_BOX = ((2.3, 3.0), (0.2, 0.15))  # resources/worlds/lab.toml: centre, half s
 TALL_BOX = ((5.2, 0.5), (0.25, 0.2))  # 0.39 m high
 OCCUPIED_BELOW = 89  # map.pgm value of p > 0.65 (occupied_thresh)
 
-# Seed 1, loop drive, ate_rmse_m.slam in m (kinect / laser / merged), at b77cb9c (whole table in README.md):
-#   lab               hector 0.076 / 0.012 / 0.013   rbpf 0.053 / 0.018 / 0.019
-#   corridor          hector 0.047 / 0.108 / 0.066   rbpf 0.169 / 0.381 / 0.098   <- hector: worse
-#   featureless-room  hector 0.084 / 0.012 / 0.013   rbpf 0.119 / 0.013 / 0.013
-# PARTIAL: finding (b) still fails for corridor + hector (0.096 before b77cb9c: the Kinect's returns
-# thinned to one a bin, and the laser's beams at its field-of-view edges, where it sees the walls
-# ahead first, matched beyond the map; what is left is a lateral offset from an early heading error
-# of about 0.4 degrees), so that case is left out.
+# Seed 1, loop drive, ate_rmse_m.slam in m (kinect / laser / merged): the whole table in README.md.
+# The corridor under hector was the one case where merged was worse (0.047 / 0.108 / 0.066 at 241c8fd).
+# Two causes, both fixed since: the Kinect's pseudo-scan read every surface short by its lowest
+# disparity step (17 mm at 2 m, 45 mm at 4 m; core.depth.nearest_surface), which against the laser's
+# unbiased ranges turned the robot 0.45 degrees passing the pillar; and the estimate kept the first
+# frame's odometry (0.22 degrees here), which a backend holding its map frame carried to the end.
 # Finding (a), "merged maps the 0.19 m box", holds through the Kinect-only low-obstacle layer
-# (core/low_obstacle_layer.py): 19 cells hector, 15 rbpf on the loop; the laser's 0.
-MERGED_NOT_WORSE: list[tuple[str, str]] = [("lab", "hector"), ("lab", "rbpf"), ("corridor", "rbpf"),
-                                           ("featureless-room", "hector"), ("featureless-room", "rbpf")]
+# (core/low_obstacle_layer.py).
+MERGED_NOT_WORSE: list[tuple[str, str]] = [(world, backend) for world in ("lab", "corridor", "featureless-room")
+                                           for backend in ("hector", "rbpf")]
 
 
 def sim(out: Path, world: str, backend: str, scan: str) -> dict[str, Any]:

@@ -75,3 +75,36 @@ def test_band_scan_no_return_is_inf_and_people_are_nan() -> None:
     scan = band_scan(blank(sdk_frame(z, player)), K, DepthParams())
     assert np.isposinf(scan.ranges_m[:300]).all() and np.isposinf(scan.ranges_m[310:]).all()
     assert np.isnan(scan.ranges_m[300:310]).all()
+
+
+def quantised_wall_mm(distance_m: float, seed: int) -> np.ndarray:
+    """A wall at `distance_m` as the Kinect reads it: disparity with 0.06 px noise, in 1/8-px steps."""
+    fb_px_m = K.fx_px * 0.075  # focal length x the 7.5 cm baseline
+    rng = np.random.default_rng(seed)
+    disparity = fb_px_m / distance_m + rng.normal(0.0, 0.06, (480, 640))
+    z_m = fb_px_m / (np.round(disparity * 8.0) / 8.0)
+    return np.round(z_m * 1000.0).astype(np.uint16)
+
+
+def test_band_scan_of_a_noisy_quantised_wall_is_not_short() -> None:
+    depth = quantised_wall_mm(3.0, seed=5)
+    blanked = blank(sdk_frame(depth, np.zeros_like(depth, dtype=np.uint8)))
+
+    def forward_m(params: DepthParams) -> np.ndarray:
+        scan = band_scan(blanked, K, params)
+        return np.asarray(scan.ranges_m) / np.sqrt(1 + np.tan(scan.angles_rad) ** 2)
+
+    nearest_only = forward_m(DepthParams(band_surface_mm_per_m2=0.0))
+    surface = forward_m(DepthParams())
+    assert np.median(nearest_only) < 3.0 - 0.015  # seed 001's nearest sample: the lowest disparity step
+    assert abs(float(np.median(surface)) - 3.0) < 0.004
+    assert np.std(surface) < 0.5 * np.std(nearest_only)
+
+
+def test_band_scan_keeps_a_near_obstacle_in_front_of_a_close_wall() -> None:
+    depth = quantised_wall_mm(2.0, seed=6)
+    depth[200:204, 300:320] = 1850  # a thin edge 15 cm in front: beyond the surface spread at 2 m (32 mm)
+    scan = band_scan(blank(sdk_frame(depth, np.zeros_like(depth, dtype=np.uint8))), K, DepthParams())
+    forward = np.asarray(scan.ranges_m) / np.sqrt(1 + np.tan(scan.angles_rad) ** 2)
+    np.testing.assert_allclose(forward[300:320], 1.85, atol=1e-3)
+    assert abs(float(np.median(forward[:280])) - 2.0) < 0.004
