@@ -17,6 +17,7 @@ from pathlib import Path
 from typing import TYPE_CHECKING
 
 if TYPE_CHECKING:
+    from app.window.connect_dialog import ConnectChoice
     from app.window.log_options import LogOptions
 
 log = logging.getLogger(__name__)
@@ -36,6 +37,9 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                         help="camera backend: the simulator (default) or a real Kinect v1 with --port")
     parser.add_argument("--port", default=None, help="the Create's serial port or pyserial URL (COM3, /dev/ttyUSB0)")
     parser.add_argument("--model", choices=("create1", "create2"), default="create2", help="the Create's model")
+    parser.add_argument("--laser", choices=("none", "urg", "rplidar"), default="none",
+                        help="a laser scanner beside the Kinect (Hokuyo URG or RPLIDAR A1), with --laser-port")
+    parser.add_argument("--laser-port", default="", help="the laser's serial port or pyserial URL")
     parser.add_argument("--session", type=Path, default=None, metavar="FILE.mcap",
                         help="open a recorded session for replay (what double-clicking a .mcap file does)")
     parser.add_argument("--log", type=Path, default=None, metavar="PATH",
@@ -76,6 +80,7 @@ def run(args: argparse.Namespace) -> int:
     from app.window.main_window import MainWindow
 
     log_options = _log_options(args)  # bad options fail here, before a window opens
+    hardware = hardware_choice(args)
     window = MainWindow(QSettings(), params, args.tick_ms)
     if args.session is not None:
         if not args.session.is_file():
@@ -83,16 +88,30 @@ def run(args: argparse.Namespace) -> int:
         window.open_session(args.session)  # a session (.mcap) replays as one; anything else is read as a log
     elif args.log is not None:
         window.log_replay.open_log(args.log, log_options)
-    elif args.kinect != "sim":
-        if not args.port:
-            raise ValueError(f"--kinect {args.kinect} needs --port (the Create's serial port)")
-        window.connect_source(ConnectChoice("hardware", port=args.port, model=args.model, kinect=args.kinect))
+    elif hardware is not None:
+        window.connect_source(hardware)
     else:
         last = window.last_choice()
         window.connect_source(ConnectChoice("sim", args.world or last.world,
                                             last.seed if args.seed is None else args.seed))
     window.show()
     return int(app.exec())
+
+
+def hardware_choice(args: argparse.Namespace) -> ConnectChoice | None:
+    """The robot, Kinect and laser the options name (None for the simulated lab); a ValueError says what is missing."""
+    from app.window.connect_dialog import ConnectChoice
+
+    if args.kinect == "sim":
+        if args.port or args.laser != "none":
+            raise ValueError("--port and --laser drive real hardware: add --kinect freenect or --kinect openni2")
+        return None
+    if not args.port:
+        raise ValueError(f"--kinect {args.kinect} needs --port (the Create's serial port)")
+    if args.laser != "none" and not args.laser_port:
+        raise ValueError(f"--laser {args.laser} needs --laser-port (the laser's serial port)")
+    return ConnectChoice("hardware", port=args.port, model=args.model, kinect=args.kinect, laser=args.laser,
+                         laser_port=args.laser_port if args.laser != "none" else "")
 
 
 def _log_options(args: argparse.Namespace) -> LogOptions | None:
