@@ -21,6 +21,7 @@ from app.window.backend_features import GRAPH_FILE, BackendFeatures
 from app.window.banner import Banner
 from app.window.connect_dialog import ConnectChoice
 from app.window.depth_view import DepthView
+from app.window.gui_gc import GuiThreadCollector
 from app.window.keys import TeleopKeys
 from app.window.landmark_log_view import PaneSwitch
 from app.window.log_bridge import QtLogHandler
@@ -73,6 +74,7 @@ class MainWindow(QMainWindow):
                  sources: SourceChooser = default_sources) -> None:
         super().__init__()
         self.setWindowTitle("SlamDesk")
+        self._collector = GuiThreadCollector(self)  # cycles holding Qt objects are freed on this thread only
         self.settings = settings
         self.tick_interval_ms = tick_interval_ms
         self._sources = sources
@@ -369,6 +371,7 @@ class MainWindow(QMainWindow):
         self.redrawer.stop()
         dialogs.save_window(self)
         self.session.close(wait_ms=3000)  # the one bounded wait: the robot must be stopped on exit
+        self._collector.stop()
         QApplication.instance().removeEventFilter(self._keys)  # type: ignore[union-attr]
         logging.getLogger().removeHandler(self._log_handler)
         super().closeEvent(event)
