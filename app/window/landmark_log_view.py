@@ -4,8 +4,8 @@ A landmark log has no depth image and no scan: the Depth dock says so and the
 Slice dock shows a text in place of its plot (`PaneSwitch`), pointing to the
 map, which draws the landmarks, their 2-sigma ellipses, the sightings of each
 batch (crosses, with a line to the landmark they updated), the trajectories
-and, when the log has them, the surveyed landmarks. The map is framed on
-where dead reckoning goes. The log runs with `slamdesk log`'s landmark
+and, when the log has them, the surveyed landmarks; its legend lists those
+only (`map_legend`). The map is framed on where dead reckoning goes. The log runs with `slamdesk log`'s landmark
 parameters (`landmark_params`); `ParamsKeeper` gives the operator's own back
 when another source opens, since those would serve the Kinect badly.
 """
@@ -63,9 +63,10 @@ class PaneSwitch(QStackedWidget):
 
 
 def show_landmark_views(window: MainWindow, data: LandmarkLogData) -> None:
-    """Depth and slice say why they are empty; the map frames the log's ground."""
+    """Depth and slice say why they are empty; the map frames the log's ground and lists what it draws."""
     window.depth_view.show_no_depth(no_depth_text(data))
     window.slice_pane.show_text(no_scan_text(data))
+    window.map.show_source_legend(True)
     x0, x1, y0, y1 = data.bounds_m
     window.map.follow.setChecked(False)
     window.map.plot.getPlotItem().getViewBox().setRange(xRange=(x0, x1), yRange=(y0, y1), padding=0.05)

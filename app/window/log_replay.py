@@ -265,13 +265,14 @@ class LogReplay(QObject):
     # --- the views ----------------------------------------------------------------------
     def _on_opened(self, _info: SourceInfo) -> None:
         window, data = self._window, self._data
-        if not self.active or data is None:
+        if isinstance(data, LandmarkLogData) and self.active:
+            show_landmark_views(window, data)
+            return
+        window.map.show_source_legend(False)  # the usual legend: the lab, a session, a laser log
+        if not self.active or not isinstance(data, LogData):
             self._data = None  # another source replaced the log: let its scans go
             window.depth_view.show_depth()
             window.slice_pane.show_pane()
-            return
-        if isinstance(data, LandmarkLogData):
-            show_landmark_views(window, data)
             return
         window.slice_pane.show_pane()
         window.depth_view.show_no_depth(NO_DEPTH_TEXT)

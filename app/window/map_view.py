@@ -2,10 +2,13 @@
 
 Every layer is one pyqtgraph item created once and updated in place
 (setData, setImage); the shapes come from `geometry` as NaN-separated
-polylines. The occupancy grid lies under everything (`grid_layer`).
+polylines. The occupancy grid lies under everything (`grid_layer`). The
+legend lists what the source and backend draw (`map_legend`).
 """
 
 from __future__ import annotations
+
+from dataclasses import replace
 
 import numpy as np
 import pyqtgraph as pg
@@ -17,6 +20,7 @@ from app.window import geometry
 from app.window.backend_layers import GraphLayer, ParticleLayer
 from app.window.grid_layer import GridLayer
 from app.window.landmark_log import LandmarkLogUpdate
+from app.window.map_legend import LegendChoice, MapLegend, entries
 from app.window.match_quality import QualityLabel
 from app.window.model import SessionModel
 from app.window.plot_style import add_legend, cache_axes
@@ -28,7 +32,6 @@ DOT = pg.QtCore.Qt.PenStyle.DotLine
 LINE_RGB = (0, 215, 200)  # line landmarks: teal, apart from the red spikes and the blue SLAM path
 GRID_OPACITY_PERCENT = 80
 SURVEYED_RGB = (60, 220, 90)  # the ground truth's green: the surveyed landmarks are the truth of a landmark log
-SURVEYED_NAME = "surveyed landmarks (aligned)"
 
 
 PICK_PIXELS = 10  # a click this close to a loop closure selects it
@@ -53,7 +56,8 @@ class MapView(QWidget):
         self.graph_layer = GraphLayer(item)
         self.quality = QualityLabel(self.plot)  # floats over the map's bottom-right corner: no layout space taken
         self._quality_text = ""
-        self._legend_backend = "ekf"
+        self.map_legend = MapLegend(self.legend)
+        self._legend_choice = LegendChoice()
         self.plot.scene().sigMouseClicked.connect(self._clicked)
         self.follow = QCheckBox("Follow robot")
         self.show_truth = QCheckBox("Ground truth")
@@ -206,12 +210,8 @@ class MapView(QWidget):
             self.surveyed.setData(x=xy[:, 0], y=xy[:, 1])  # type: ignore[index]
         elif self._surveyed_shown:
             self.surveyed.setData(x=[], y=[])
-        if shown != self._surveyed_shown:
-            self._surveyed_shown = shown
-            if shown:
-                self.legend.addItem(self.surveyed, SURVEYED_NAME)
-            else:
-                self.legend.removeItem(SURVEYED_NAME)
+        self._surveyed_shown = shown
+        self._show_legend(surveyed=shown)
 
     def _draw_lines(self, update: FrameUpdate) -> None:
         lines = update.result.line_landmarks
@@ -237,32 +237,15 @@ class MapView(QWidget):
         if self.quality.isVisible() and self.quality.text() != self._quality_text:
             self._quality_text = self.quality.text()
             self._place_quality()
-        self._show_legend_for("ekf" if view is None else view.backend)
+        self._show_legend(backend="ekf" if view is None else view.backend)
 
-    def _show_legend_for(self, backend: str) -> None:
-        """Legend entries for what this backend draws (changed only when the backend does)."""
-        if backend == self._legend_backend:
-            return
-        for _, name in self._legend_entries(self._legend_backend):
-            self.legend.removeItem(name)
-        for layer, name in self._legend_entries(backend):
-            self.legend.addItem(layer, name)
-        self._legend_backend = backend
+    def show_source_legend(self, landmark_log: bool) -> None:
+        """The legend for a landmark log or, with False, the usual one."""
+        self._show_legend(landmark_log=landmark_log)
 
-    def _legend_entries(self, backend: str) -> list[tuple[object, str]]:
-        if backend == "ekf":
-            return [(self.gates, "association radius"), (self.rings, "re-detections"),
-                    (self.lm_ellipses, "2σ ellipses"), (self.line_bands, "line ±2σ"),
-                    (self.line_segments, "line landmarks"), (self.landmarks, "landmarks"),
-                    (self.observations, "observations")]
-        if backend == "rbpf":
-            return [(self.particle_layer.particles, "particles (size: weight)"),
-                    (self.particle_layer.best_path, "best particle's path")]
-        if backend == "graph":
-            g = self.graph_layer
-            return [(g.nodes, "graph nodes"), (g.odom_edges, "odometry edges"), (g.loop_edges, "loop closures"),
-                    (g.rejected_edges, "rejected closures"), (g.selected_edge, "selected closure")]
-        return []
+    def _show_legend(self, **changes: object) -> None:
+        self._legend_choice = replace(self._legend_choice, **changes)  # type: ignore[arg-type]
+        self.map_legend.show(entries(self, self._legend_choice))
 
     def _place_quality(self) -> None:
         """Bottom-right over the map, above the x axis (the legend keeps the top), wrapped when narrow."""
