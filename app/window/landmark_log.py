@@ -19,6 +19,7 @@ the ids most of a landmark's sightings carried), as the landmark RMSE of
 
 from __future__ import annotations
 
+import math
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 from pathlib import Path
@@ -124,13 +125,43 @@ class SightingTick(SourceTick):
     batch: SightingBatch | None = None
     association: str = "ours"
     surveyed: tuple[LandmarkTruth, ...] = ()
+    last: bool = False  # the log's last batch
+
+
+@dataclass(frozen=True, slots=True)
+class LandmarkScore:
+    """The map against the surveyed landmarks, as `slamdesk log` scores it (`landmark_rmse`), m."""
+
+    slam_m: float  # landmark_rmse_m.slam: the SLAM landmarks after a rigid 2D alignment, id table repaired
+    odom_m: float  # landmark_rmse_m.odom: the landmarks dead reckoning places
+    unrepaired_m: float  # landmark_rmse_unrepaired_m.slam: with the dataset's id table as it is
+    scored: int  # SLAM landmarks scored
+    surveyed_seen: int  # surveyed landmarks sighted so far
+    repairs: tuple[tuple[int, int], ...] = ()  # (log id, surveyed id) swaps in the dataset's id table
+
+    @property
+    def text(self) -> str:
+        return f"landmark RMSE {_metres(self.slam_m)} (dead reckoning {_metres(self.odom_m)})"
+
+    @property
+    def details(self) -> str:
+        repaired = ", ".join(f"{a}→{b}" for a, b in self.repairs)
+        return (f"{self.scored} SLAM landmarks scored against the surveyed ones ({self.surveyed_seen} sighted) after "
+                "a rigid 2D alignment, as `slamdesk log` scores them (landmark_rmse_m in metrics.json)"
+                + (f"; ids repaired {repaired} (unrepaired {_metres(self.unrepaired_m)})" if repaired else ""))
+
+
+def _metres(value: float) -> str:
+    return f"{value:.3f} m" if math.isfinite(value) else "–"
 
 
 @dataclass(frozen=True, slots=True)
 class LandmarkLogUpdate(FrameUpdate):
-    """A frame of a landmark log, with the surveyed landmarks placed on the map (None: not yet placeable)."""
+    """A frame of a landmark log, with the surveyed landmarks placed on the map (None: not yet placeable)
+    and the map's score against them (None: no surveyed landmarks, or not scored yet)."""
 
     surveyed_xy: NDArray[np.float64] | None = None
+    score: LandmarkScore | None = None
 
 
 def surveyed_in_map(landmarks: Sequence[Landmark], labels: Labels, association: str,
@@ -176,7 +207,9 @@ class LandmarkLogSource(LogClock):
     def tick(self, v_mps: float = 0.0, omega_radps: float = 0.0) -> SightingTick:
         """The next batch (commands are ignored: a log has no motors); EndOfLogError after the last."""
         data = self._data
-        batch = data.batches[self.advance(data.path.name)]
+        index = self.advance(data.path.name)
+        batch = data.batches[index]
         odom = batch.odom if batch.odom is not None else OdomDelta(batch.stamp_s, 0.0, 0.0, 0.0)
-        return SightingTick(NO_FRAME, odom, None, batch=batch, association=data.association, surveyed=data.surveyed)
+        return SightingTick(NO_FRAME, odom, None, batch=batch, association=data.association, surveyed=data.surveyed,
+                            last=index == len(data.batches) - 1)
 

@@ -37,6 +37,13 @@ def no_scan_text(data: LandmarkLogData) -> str:
             f"the landmark they updated; the map shows the landmarks, their 2σ ellipses{surveyed}.")
 
 
+def no_score_text(data: LandmarkLogData) -> tuple[str, str]:
+    """The status bar's landmark RMSE before the map can be scored (the text and its tooltip)."""
+    if not data.surveyed:
+        return "landmark RMSE n/a", f"{data.path.name} has no surveyed landmarks to score the map against"
+    return "landmark RMSE –", "scored once two mapped landmarks correspond to surveyed ones"
+
+
 class PaneSwitch(QStackedWidget):
     """A pane, or a text in its place when the source has nothing for it to show."""
 
@@ -67,6 +74,7 @@ def show_landmark_views(window: MainWindow, data: LandmarkLogData) -> None:
     window.depth_view.show_no_depth(no_depth_text(data))
     window.slice_pane.show_text(no_scan_text(data))
     window.map.show_source_legend(True)
+    window.status.show_score(*no_score_text(data))
     x0, x1, y0, y1 = data.bounds_m
     window.map.follow.setChecked(False)
     window.map.plot.getPlotItem().getViewBox().setRange(xRange=(x0, x1), yRange=(y0, y1), padding=0.05)

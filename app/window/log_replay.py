@@ -269,6 +269,7 @@ class LogReplay(QObject):
             show_landmark_views(window, data)
             return
         window.map.show_source_legend(False)  # the usual legend: the lab, a session, a laser log
+        window.status.show_score(None)
         if not self.active or not isinstance(data, LogData):
             self._data = None  # another source replaced the log: let its scans go
             window.depth_view.show_depth()

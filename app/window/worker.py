@@ -24,12 +24,13 @@ from app.window.graph_commands import (
     graph_for_export,
     refreshed_result,
 )
-from app.window.landmark_log import LandmarkLogUpdate, SightingTick, surveyed_in_map
+from app.window.landmark_log import SightingTick
+from app.window.landmark_score import LandmarkLogRun
 from app.window.log_source import LogTick
 from app.window.recording import RecordingStatus, RecordingTap
 from app.window.records import FrameUpdate, Link, SourceInfo
 from app.window.source import FrameSource, SourceTick
-from core.log_step import SightingLogState, log_step, sighting_step
+from core.log_step import log_step
 from core.params import SlamParams
 from core.pipeline import SlamState, StepInputs, StepResult, step
 from core.records import Intrinsics
@@ -69,7 +70,7 @@ class SlamWorker(QObject):
         self._tap: RecordingTap | None = None
         self._timer: QTimer | None = None
         self._state = SlamState()
-        self._sightings: SightingLogState | None = None  # a landmark log's state (None: from its next batch)
+        self._landmark_run: LandmarkLogRun | None = None  # a landmark log's replay (None: from its next batch)
         self._command = (0.0, 0.0)
         self._command_time = -math.inf
         self._estop = False
@@ -116,7 +117,7 @@ class SlamWorker(QObject):
     def _restart_mapping(self) -> None:
         """A new backend maps afresh from the robot's pose now (the scan backends start at their own
         origin); a simulated source re-bases its ground truth and walls on that pose."""
-        self._state, self._sightings = SlamState(), None
+        self._state, self._landmark_run = SlamState(), None
         self._last_update = None
         rebase = getattr(self._source, "restart_frame", None)
         if rebase is not None:
@@ -212,7 +213,7 @@ class SlamWorker(QObject):
         if seekable is None:
             return
         seekable(session_s)
-        self._state, self._sightings = SlamState(), None  # the map restarts from the frame sought
+        self._state, self._landmark_run = SlamState(), None  # the map restarts from the frame sought
         self._last_update = None
         self.restarted.emit()
         if self._source is not None:
@@ -272,9 +273,8 @@ class SlamWorker(QObject):
         self._sim_time_s = float(getattr(source, "position_s", self._sim_time_s + source.frame_dt_s))
         self._measure_rate()
         update = FrameUpdate(result, tick.truth, command, params, self._sim_time_s, self._rate_hz)
-        if isinstance(tick, SightingTick) and tick.surveyed and self._sightings is not None:
-            xy = surveyed_in_map(result.landmarks, self._sightings.labels, tick.association, tick.surveyed)
-            update = LandmarkLogUpdate(result, None, command, params, self._sim_time_s, self._rate_hz, xy)
+        if isinstance(tick, SightingTick) and self._landmark_run is not None:
+            update = self._landmark_run.update(update, tick)  # the surveyed landmarks placed, the map scored
         self._last_update = update
         self.update_ready.emit(update)
         self._pace(started)
@@ -287,8 +287,9 @@ class SlamWorker(QObject):
     def _step(self, tick: SourceTick, intrinsics: Intrinsics, params: SlamParams) -> StepResult:
         """One tick through the path its source needs: sightings, a log's scan, or the pipeline."""
         if isinstance(tick, SightingTick) and tick.batch is not None:  # a landmark log: the sighting EKF
-            self._sightings, result = sighting_step(self._sightings, tick.batch, tick.association, params)
-            return result
+            if self._landmark_run is None:
+                self._landmark_run = LandmarkLogRun()
+            return self._landmark_run.step(tick.batch, tick.association, params)
         laser = getattr(tick, "laser", None)  # a simulated laser's or a replayed session's /scan
         if isinstance(tick, LogTick) and laser is not None:  # a laser log: no depth image
             self._state, result = log_step(self._state, tick.odom, laser, tick.mount, params)

@@ -1,12 +1,16 @@
-"""A landmark log in the window: its own legend (small synthetic MRCLAM folders)."""
+"""A landmark log in the window: its own legend and the landmark RMSE of `slamdesk log` (small synthetic
+MRCLAM folders)."""
 
 from __future__ import annotations
 
+import json
 import sys
 from pathlib import Path
 
 import numpy as np
+import pytest
 
+from app.cli import main
 from app.window.connect_dialog import ConnectChoice
 from app.window.log_options import LogOptions
 from app.window.main_window import MainWindow
@@ -60,3 +64,41 @@ def test_a_landmark_log_lists_only_what_it_draws_and_the_lab_gets_its_legend_bac
     with qtbot.waitSignal(window.redrawn, timeout=10_000):
         window.connect_source(ConnectChoice("sim", "lab", 1))
     assert _legend(window) == lab
+
+
+@pytest.mark.parametrize("association", ["ids", "ours"])
+def test_the_landmark_rmse_is_slamdesk_logs_and_follows_the_replay(  # type: ignore[no-untyped-def]
+        qtbot, make_window, tmp_path: Path, association: str) -> None:
+    folder = write_circuit(tmp_path / "circuit", robots=(1,))
+    window = make_window(connect=False)
+    scores: list[float] = []
+    window.session.update_ready.connect(lambda u: scores.append(u.score.slam_m) if u.score is not None else None)
+    _replay_to_the_end(qtbot, window, folder, LogOptions(association=association))
+    assert main(["log", str(folder), "--robot", "1", "--association", association, "--quiet",
+                 "--out", str(tmp_path / "cli")]) == 0
+    metrics = json.loads((tmp_path / "cli" / "metrics.json").read_text())
+    final = window.model.latest.score  # type: ignore[union-attr]
+    assert final is not None
+    assert (final.slam_m, final.odom_m) == (metrics["landmark_rmse_m"]["slam"], metrics["landmark_rmse_m"]["odom"])
+    assert final.scored == metrics["landmarks_scored"] == 5 and final.slam_m > 0.0
+    assert window.status.score.isVisible()
+    assert window.status.score.text() == f"landmark RMSE {final.slam_m:.3f} m (dead reckoning {final.odom_m:.3f} m)"
+    assert window.status.score.width() >= window.status.score.sizeHint().width()  # the figure is never cut
+    source = window.status.source  # the long source name gives way instead of widening the window
+    assert source.minimumSizeHint().width() < source.sizeHint().width() and "association" in source.text()
+    assert len(set(scores)) >= 5 and scores[-1] == final.slam_m  # scored as the map grew, not only at the end
+
+
+def test_a_log_without_a_survey_shows_no_rmse_and_the_lab_none_at_all(  # type: ignore[no-untyped-def]
+        qtbot, make_window, tmp_path: Path) -> None:
+    folder = write_circuit(tmp_path / "unsurveyed", robots=(1,), surveyed=False)
+    window = make_window()
+    _replay_to_the_end(qtbot, window, folder, LogOptions(association="ids"))
+    assert window.model.latest.score is None  # type: ignore[union-attr]
+    assert window.status.score.isVisible() and window.status.score.text() == "landmark RMSE n/a"
+    assert "no surveyed landmarks" in window.status.score.toolTip()
+    assert not window.status.people.isVisible()  # no depth image, no people to blank: the score takes its place
+    assert SURVEYED_NAME not in _legend(window) and "landmarks" in _legend(window)
+    with qtbot.waitSignal(window.redrawn, timeout=10_000):
+        window.connect_source(ConnectChoice("sim", "lab", 1))
+    assert not window.status.score.isVisible() and window.status.people.isVisible()
