@@ -24,6 +24,7 @@ import logging
 import math
 import threading
 from collections.abc import Callable
+from dataclasses import replace
 from pathlib import Path
 from typing import TYPE_CHECKING
 
@@ -79,6 +80,7 @@ class LogReplay(QObject):
         super().__init__(window)
         self._window = window
         self._data: LogData | LandmarkLogData | None = None
+        self._options = LogOptions()  # what the log being replayed was opened with
         self._params = ParamsKeeper()
         self._cancel: threading.Event | None = None  # set to drop the read in progress
         self._reading: Path | None = None
@@ -107,6 +109,16 @@ class LogReplay(QObject):
         """Whether the window is replaying the log this object opened."""
         data = self._data
         return data is not None and self._window.replay_path == data.path
+
+    @property
+    def options(self) -> LogOptions | None:
+        """`slamdesk log`'s options for the log being replayed (the robot and association as read), if one is."""
+        data = self._data
+        if not self.active:
+            return None
+        if isinstance(data, LandmarkLogData):
+            return replace(self._options, robot=data.robot, association=data.association)
+        return self._options
 
     @property
     def landmark_log(self) -> LandmarkLogData | None:
@@ -144,8 +156,8 @@ class LogReplay(QObject):
 
             return read_log(path, options, checked)
 
-        run_with_progress(work, lambda data: self._read(cancel, data), lambda text: self._failed(cancel, path, text),
-                          self._on_progress)
+        run_with_progress(work, lambda data: self._read(cancel, data, options),
+                          lambda text: self._failed(cancel, path, text), self._on_progress)
 
     def _show_progress(self, path: Path) -> None:
         box = QProgressDialog(f"Reading {path.name}…", "Cancel", 0, 0, self._window)
@@ -186,7 +198,7 @@ class LogReplay(QObject):
             box.hide()
             box.deleteLater()
 
-    def _read(self, cancel: threading.Event, data: LogData | LandmarkLogData | Path) -> None:
+    def _read(self, cancel: threading.Event, data: LogData | LandmarkLogData | Path, options: LogOptions) -> None:
         if cancel is not self._cancel:  # cancelled, or replaced by a newer read: drop it
             return
         self._cancel = None
@@ -205,7 +217,7 @@ class LogReplay(QObject):
             wanted = log_params(window.params.params, data)
         if wanted != window.params.params:
             window.params.apply(wanted)
-        self._data = data
+        self._data, self._options = data, options
         self._start(data)
         self._say(f"replaying {self._describe(data)}")
         self.loaded.emit(data)

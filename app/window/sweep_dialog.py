@@ -11,7 +11,6 @@ from __future__ import annotations
 
 import logging
 import threading
-from dataclasses import dataclass
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
@@ -38,6 +37,7 @@ from app.sweep import pictures, space
 from app.sweep.outputs import best_setting
 from app.sweep.runner import Progress
 from app.sweep.tasks import Task, TaskResult
+from app.window.sweep_source import LANDMARK_METRIC, SweepSource, sweep_source
 from core.params import SlamParams, params_to_toml
 
 if TYPE_CHECKING:
@@ -47,22 +47,7 @@ log = logging.getLogger(__name__)
 METRICS = ("ate_rmse_m.slam", "heading_err_pct.slam", "nees_mean", "landmark_err_median_m", "landmarks",
            "redetection_rate")
 NONE = "(none)"
-
-
-@dataclass(frozen=True, slots=True)
-class SweepSource:
-    """What the sweep runs on: the simulated world the window shows, or the session it replays."""
-
-    kind: str  # "sim" | "session" | "log"
-    world: str = "lab"
-    seed: int = 1
-    drive: str = "loop"
-    path: str = ""
-
-    def describe(self) -> str:
-        if self.kind in ("session", "log"):
-            return f"{self.kind} {Path(self.path).name}"
-        return f"simulated {self.world}, seed {self.seed}, {self.drive} drive"
+__all__ = ["SweepDialog", "SweepSource", "open_sweep_dialog"]
 
 
 class SweepThread(QThread):
@@ -182,8 +167,9 @@ class SweepDialog(QDialog):
         self.first, self.second = AxisPicker(False), AxisPicker(True)
         self.first.choose("spikes.slope_diff_rad")
         self.backend_box, self.metric_box, self.goal_box = QComboBox(), QComboBox(), QComboBox()
-        self.backend_box.addItems(list(BACKENDS))
-        self.metric_box.addItems(list(METRICS))
+        self.backend_box.addItems(["ekf"] if self.source.landmarks else list(BACKENDS))  # sightings: the EKF only
+        metrics = (LANDMARK_METRIC, *METRICS) if self.source.surveyed else METRICS
+        self.metric_box.addItems(list(metrics))
         self.metric_box.setEditable(True)
         self.goal_box.addItems(["min", "max"])
         self.seconds, self.workers = QDoubleSpinBox(), QSpinBox()
@@ -239,6 +225,9 @@ class SweepDialog(QDialog):
         close.clicked.connect(self.close)
         self.stop_button.setEnabled(False)
         self.apply_button.setEnabled(False)
+        if self.source.problem:  # a sweep must run what the window replays, or not at all
+            self.run_button.setEnabled(False)
+            self.status.setText(f"Cannot sweep this log: {self.source.problem}")
         row = QHBoxLayout()
         row.addStretch(1)
         for button in (self.run_button, self.stop_button, self.apply_button, close):
@@ -250,7 +239,7 @@ class SweepDialog(QDialog):
         """The sweep as a SPEC.toml tree: validated by the same code as `slamdesk sweep`."""
         grid = {p.dotted(): p.grid_entry() for p in (self.first, self.second) if p.dotted() is not None}
         if self.source.kind in ("session", "log"):
-            item: dict[str, Any] = {"kind": self.source.kind, "path": self.source.path}
+            item: dict[str, Any] = {"kind": self.source.kind, "path": self.source.path, **dict(self.source.options)}
         else:
             item = {"kind": "sim", "world": self.source.world, "drive": self.source.drive,
                     "seconds": self.seconds.value(), "seeds": [self.source.seed]}
@@ -258,7 +247,7 @@ class SweepDialog(QDialog):
                           "goal": self.goal_box.currentText()}, "inputs": [item], "grid": grid}
 
     def start(self) -> None:
-        if self.running:
+        if self.running or self.source.problem:
             return
         self.tasks, self.results = [], {}
         self.worker = SweepThread(self.spec_tree(), self.params, self.out_dir, self.workers.value(), self)
@@ -357,7 +346,8 @@ def to_pixmap(image: np.ndarray) -> QPixmap:
 
 
 def open_sweep_dialog(window: MainWindow) -> SweepDialog:
-    """Tools > Sweep: on the session being replayed, else on the simulated world; "Apply best" sets the panel."""
+    """Tools > Sweep: on the log or session being replayed (a log with its options), else on the simulated world;
+    "Apply best" sets the panel."""
     dialog = window.findChild(SweepDialog)
     if dialog is not None and dialog.running:
         dialog.show()
@@ -365,12 +355,7 @@ def open_sweep_dialog(window: MainWindow) -> SweepDialog:
         return dialog
     if dialog is not None:
         dialog.deleteLater()
-    choice = window.last_choice()
-    replay = window.replay_path
-    kind = "log" if window.log_replay.active else "session"  # a laser log sweeps through `slamdesk log`
-    source = SweepSource(kind, path=str(replay)) if replay is not None else \
-        SweepSource("sim", world=choice.world, seed=choice.seed)
-    dialog = SweepDialog(window.params.params, source, parent=window)
+    dialog = SweepDialog(window.params.params, sweep_source(window), parent=window)
     dialog.best_params.connect(window.params.apply)
     dialog.show()
     return dialog

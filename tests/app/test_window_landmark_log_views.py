@@ -1,5 +1,5 @@
-"""A landmark log in the window: its own legend and the landmark RMSE of `slamdesk log` (small synthetic
-MRCLAM folders)."""
+"""A landmark log in the window: its own legend, the landmark RMSE of `slamdesk log`, and Tools > Sweep
+with the options the log was opened with (small synthetic MRCLAM folders)."""
 
 from __future__ import annotations
 
@@ -11,10 +11,13 @@ import numpy as np
 import pytest
 
 from app.cli import main
+from app.sweep import spec as sweep_spec
+from app.sweep.tasks import command_argv, plan, run_task
 from app.window.connect_dialog import ConnectChoice
 from app.window.log_options import LogOptions
 from app.window.main_window import MainWindow
 from app.window.map_legend import SIGHTINGS_NAME, SURVEYED_NAME
+from app.window.sweep_dialog import open_sweep_dialog
 
 sys.path.insert(0, str(Path(__file__).parent))
 from mrclam_circuit import write_circuit  # noqa: E402
@@ -102,3 +105,46 @@ def test_a_log_without_a_survey_shows_no_rmse_and_the_lab_none_at_all(  # type: 
     with qtbot.waitSignal(window.redrawn, timeout=10_000):
         window.connect_source(ConnectChoice("sim", "lab", 1))
     assert not window.status.score.isVisible() and window.status.people.isVisible()
+
+
+def test_a_sweep_on_a_mrclam_robot_runs_slamdesk_log_with_the_logs_options(  # type: ignore[no-untyped-def]
+        qtbot, make_window, tmp_path: Path, monkeypatch) -> None:
+    folder = write_circuit(tmp_path / "circuit", robots=(1, 2))  # two robots: `slamdesk log` needs --robot
+    window = make_window(connect=False)
+    _open(qtbot, window, folder, LogOptions(robot=2, association="ids", lenient=True))
+    dialog = open_sweep_dialog(window)
+    assert dialog.source.describe() == "log circuit (robot 2, lenient on)"
+    assert [dialog.backend_box.itemText(i) for i in range(dialog.backend_box.count())] == ["ekf"]
+    assert dialog.metric_box.currentText() == "landmark_rmse_m.slam" and dialog.run_button.isEnabled()
+    spec = sweep_spec.parse_spec(dialog.spec_tree(), folder / "dialog.toml")
+    task = plan(spec)[0]
+    argv = command_argv(task, tmp_path / "out")
+    assert argv[argv.index("--robot") + 1] == "2" and "--lenient" in argv
+    result = run_task(task)
+    assert result.status == "ok", result.error
+    assert result.metrics["robot"] == 2 and np.isfinite(result.metrics["landmark_rmse_m"]["slam"])
+    dialog.close()
+
+    _open(qtbot, window, folder, LogOptions(robot=1, association="ours"))  # the spec cannot say "ours" yet
+    dialog = open_sweep_dialog(window)
+    assert not dialog.run_button.isEnabled() and "association ours" in dialog.status.text()
+    dialog.start()
+    assert dialog.worker is None  # refused: it would have swept the dataset's ids instead
+    dialog.close()
+    monkeypatch.setitem(sweep_spec.INPUT_KEYS, "log", sweep_spec.INPUT_KEYS["log"] | {"association"})
+    dialog = open_sweep_dialog(window)  # once the spec has the key, the association goes with the log
+    task = plan(sweep_spec.parse_spec(dialog.spec_tree(), folder / "dialog.toml"))[0]
+    argv = command_argv(task, tmp_path / "out")
+    assert dialog.run_button.isEnabled() and argv[argv.index("--association") + 1] == "ours"
+    dialog.close()
+
+
+def test_a_sweep_on_a_cropped_laser_log_keeps_the_crop(qtbot, make_window, tmp_path: Path) -> None:  # type: ignore[no-untyped-def]
+    window = make_window(connect=False)
+    _open(qtbot, window, EXCERPT, LogOptions(fov_deg=57.0, range_m=(0.6, 6.0)))
+    dialog = open_sweep_dialog(window)
+    spec = sweep_spec.parse_spec(dialog.spec_tree(), EXCERPT)
+    argv = command_argv(plan(spec)[0], tmp_path / "out")
+    assert argv[argv.index("--fov-deg") + 1] == "57.0" and argv[argv.index("--range-m") + 1] == "0.6:6"
+    assert "--robot" not in argv and "--lenient" not in argv and dialog.backend_box.count() > 1
+    dialog.close()
