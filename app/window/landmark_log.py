@@ -20,7 +20,7 @@ the ids most of a landmark's sightings carried), as the landmark RMSE of
 from __future__ import annotations
 
 import math
-from collections.abc import Callable, Sequence
+from collections.abc import Sequence
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -29,16 +29,17 @@ from numpy.typing import NDArray
 
 from app.commands.log import LANDMARK_DEFAULTS, sighting_batches
 from app.window.log_source import NO_FRAME, NOMINAL_INTRINSICS, LogClock
+from app.window.read_progress import StageReport
 from app.window.records import FrameUpdate, SourceInfo
 from app.window.source import SourceTick
 from core.landmark_slam import robust_align_2d
 from core.log_step import Labels, SightingBatch
 from core.params import SlamParams
 from core.records import Landmark, OdomDelta, Pose2D, frozen_array
-from drivers.logs.records import LandmarkTruth, LogRecord
+from drivers.logs.records import LandmarkSighting, LandmarkTruth, LogRecord
 
-Progress = Callable[[str], None]
 ASSOCIATIONS = ("ids", "ours")
+PROGRESS_BATCHES = 500
 FORMATS = ("mrclam", "victoria")
 NO_IDS = "has no landmark ids (Victoria Park's trees carry none): use association ours"
 
@@ -69,13 +70,18 @@ class LandmarkLogData:
 
 
 def grouped(path: Path, fmt: str, robot: int | None, association: str | None, records: Sequence[LogRecord],
-            surveyed: tuple[LandmarkTruth, ...], skipped: int, progress: Progress | None = None) -> LandmarkLogData:
-    """The records of a landmark log as replay data; a ValueError when they cannot be replayed as asked."""
+            surveyed: tuple[LandmarkTruth, ...], skipped: int,
+            progress: StageReport | None = None) -> LandmarkLogData:
+    """The records of a landmark log as replay data; a ValueError when they cannot be replayed as asked.
+    `progress` hears the fraction of the sightings grouped every `PROGRESS_BATCHES` batches."""
+    total = sum(1 for r in records if isinstance(r, LandmarkSighting)) if progress is not None else 0
     batches: list[SightingBatch] = []
+    done = 0
     for batch in sighting_batches(records):
         batches.append(batch)
-        if progress is not None and len(batches) % 2000 == 0:
-            progress(f"grouped {len(batches):,} sighting batches")
+        done += len(batch.ids)
+        if progress is not None and len(batches) % PROGRESS_BATCHES == 0:
+            progress(f"grouped {len(batches):,} sighting batches", done / max(1, total))
     if not batches:
         raise ValueError(f"{path}: no landmark sightings in this {fmt} log")
     has_ids = all(b.has_ids for b in batches)

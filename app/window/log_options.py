@@ -16,8 +16,10 @@ from dataclasses import dataclass
 from pathlib import Path
 
 from app.window.landmark_log import ASSOCIATIONS, NO_IDS, LandmarkLogData, grouped
-from app.window.log_source import LogData, Progress, is_session_file, load_log, read_records
+from app.window.log_source import LogData, is_session_file, load_log, read_records
+from app.window.read_progress import READ_SHARE, ReadProgress, Report, expected_records, stage
 from drivers.logs.crop import check_fov, parse_range
+from drivers.logs.mrclam import robot_files
 
 LASER, MRCLAM, VICTORIA = "laser", "mrclam", "victoria"
 LANDMARK_KINDS = (MRCLAM, VICTORIA)
@@ -113,8 +115,10 @@ def chosen_robot(kind: LogKind, options: LogOptions) -> int | None:
 
 
 def read_log(path: Path, options: LogOptions | None = None,
-             progress: Progress | None = None) -> LogData | LandmarkLogData | Path:
-    """The log at `path` read as `options` say; the path itself when it is a session (MCAP) by another name."""
+             progress: Report | None = None) -> LogData | LandmarkLogData | Path:
+    """The log at `path` read as `options` say; the path itself when it is a session (MCAP) by another name.
+
+    `progress` hears what the read is doing and how far it got (`read_progress`); it may raise to cancel."""
     path, options = Path(path), options or LogOptions()
     if is_session_file(path):
         return path
@@ -124,8 +128,19 @@ def read_log(path: Path, options: LogOptions | None = None,
         return load_log(path, "auto", options.lenient, options.fov_deg, options.range_m, progress)
     robot = chosen_robot(kind, options)
     if progress is not None:
-        progress(f"reading {path.name}" + (f" robot {robot}" if robot is not None else ""))
-    reader, records = read_records(path, kind.kind, robot, options.lenient, progress)
+        progress(ReadProgress(f"reading {path.name}" + (f" robot {robot}" if robot is not None else ""), 0.0))
+    expected = expected_records(read_files(path, kind, robot), kind.kind)
+    reader, records = read_records(path, kind.kind, robot, options.lenient, stage(progress, 0.0, READ_SHARE),
+                                   expected)
     surveyed = tuple(getattr(reader, "truth", ()))
     return grouped(path, kind.kind, robot, options.association, records, surveyed,
-                   int(getattr(reader, "skipped", 0)), progress)
+                   int(getattr(reader, "skipped", 0)), stage(progress, READ_SHARE, 1.0))
+
+
+def read_files(path: Path, kind: LogKind, robot: int | None) -> list[Path]:
+    """The files the reader of a landmark log reads (for the size of the read): a MRCLAM robot's odometry and
+    measurements, or a Victoria Park folder's tables."""
+    if kind.kind == MRCLAM:
+        return list(robot_files(path, robot))
+    tables = path / "ufastslam_preextracted" if (path / "ufastslam_preextracted").is_dir() else path
+    return sorted(tables.glob("*.txt"))

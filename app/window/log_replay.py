@@ -5,7 +5,7 @@ asks for the log and `slamdesk log`'s options in a small dialog
 (`log_options_dialog`): a laser log file (CARMEN, Mines, DP-SLAM) with
 lenient reading and the Kinect-like crop, or a landmark log folder (MRCLAM with
 its robot, Victoria Park) with the association. The log is read and checked
-on the thread pool, with a progress box that can cancel it, while the current
+on the thread pool, with a progress box (a percentage: `read_progress`) that can cancel it, while the current
 source keeps running; only a log that read cleanly replaces it, so a malformed
 one costs nothing but a message box naming the file and line. A log replays
 with the replay bar (play, pause, step, speed, seek, re-run) at its own
@@ -39,6 +39,7 @@ from app.window.landmark_log_view import ParamsKeeper, show_landmark_views
 from app.window.log_options import LogOptions, read_log
 from app.window.log_options_dialog import LogOptionsDialog
 from app.window.log_source import LogData, LogSource, is_session
+from app.window.read_progress import ReadProgress
 from app.window.records import SourceInfo
 from app.window.replay_source import ReplaySource
 from core.params import SlamParams
@@ -74,7 +75,8 @@ class LogReplay(QObject):
 
     loaded = Signal(object)  # LogData or LandmarkLogData, just opened
     load_failed = Signal(str)  # the reason, also shown in `error_box`
-    progress = Signal(str)  # how far the read got
+    progress = Signal(str)  # what the read is doing
+    percent = Signal(int)  # how far it got, 0-99 (the progress box's value)
 
     def __init__(self, window: MainWindow) -> None:
         super().__init__(window)
@@ -148,30 +150,38 @@ class LogReplay(QObject):
         self._window.status.set_warning(f"reading {path.name}…")
         self._show_progress(path)
 
-        def work(report: Callable[[str], None]) -> LogData | LandmarkLogData | Path:
-            def checked(text: str) -> None:
+        def work(report: Callable[[ReadProgress], None]) -> LogData | LandmarkLogData | Path:
+            def checked(progress: ReadProgress) -> None:
                 if cancel.is_set():
                     raise ReadCancelledError(CANCELLED)
-                report(text)
+                report(progress)
 
             return read_log(path, options, checked)
 
         run_with_progress(work, lambda data: self._read(cancel, data, options),
-                          lambda text: self._failed(cancel, path, text), self._on_progress)
+                          lambda text: self._failed(cancel, path, text),
+                          lambda progress: self._on_progress(cancel, progress))
 
     def _show_progress(self, path: Path) -> None:
-        box = QProgressDialog(f"Reading {path.name}…", "Cancel", 0, 0, self._window)
+        box = QProgressDialog(f"Reading {path.name}…", "Cancel", 0, 100, self._window)  # a percentage
         box.setWindowTitle("Open log")
         box.setWindowModality(Qt.WindowModality.NonModal)  # the current source and its stop stay in reach
         box.setMinimumDuration(300)  # a quick read shows no box
+        box.setAutoReset(False)  # the box closes when the replay data is ready, never on a value
+        box.setAutoClose(False)
         box.canceled.connect(lambda: self._cancelled(path))
         box.setValue(0)
         self.progress_box = box
 
-    def _on_progress(self, text: str) -> None:
+    def _on_progress(self, cancel: threading.Event, progress: ReadProgress) -> None:
+        if cancel is not self._cancel:  # a report the read sent before it was cancelled or replaced
+            return
+        percent = min(99, progress.percent)  # 100 % is the replay starting
         if self.progress_box is not None:
-            self.progress_box.setLabelText(text)
-        self.progress.emit(text)
+            self.progress_box.setLabelText(progress.text)
+            self.progress_box.setValue(max(percent, self.progress_box.value()))  # it never goes back
+        self.progress.emit(progress.text)
+        self.percent.emit(percent)
 
     def cancel_read(self) -> None:
         """Stop the read in progress (its result is dropped), as the progress box's Cancel does."""

@@ -18,13 +18,13 @@ from __future__ import annotations
 
 import bisect
 import logging
-from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
 
 from app.commands.log import laser_steps
+from app.window.read_progress import READ_SHARE, Report, StageReport, expected_records, records_fraction, stage
 from app.window.records import SourceInfo
 from app.window.source import SourceTick
 from core.records import DepthFrame, Intrinsics, OdomDelta, Pose2D, Scan, frozen_array
@@ -43,8 +43,8 @@ NO_FRAME = DepthFrame(0.0, frozen_array(np.zeros((0, 0), dtype=np.uint16)), None
 LOG_FILTER = ("Laser logs (*.clf *.clf.bz2 *.clf.gz *.log *.log.bz2 *.dat *.bz2 *.gz);;"
               "Sessions and laser logs (*.mcap *.clf *.clf.bz2 *.log *.dat *.bz2);;All files (*)")
 
-PROGRESS_RECORDS = 20_000
-Progress = Callable[[str], None]  # told how far a read got; raises to cancel it
+PROGRESS_RECORDS = 5_000  # records between reports: a read can be cancelled at each
+PROGRESS_STEPS = 1_000
 LogStep = tuple[Scan, OdomDelta, Pose2D]  # the scan (laser frame), the odometry since the last one, the mount
 
 
@@ -90,10 +90,11 @@ class LogData:
 
 
 def read_records(path: Path, fmt: str, robot: int | None = None, lenient: bool = False,
-                 progress: Progress | None = None) -> tuple[LogReader, list[LogRecord]]:
+                 progress: StageReport | None = None, expected: int = 0) -> tuple[LogReader, list[LogRecord]]:
     """Every record of a log and its (closed) reader; a ValueError (or OSError) with a reason.
 
-    `progress` hears a count every `PROGRESS_RECORDS` records; it may raise to cancel the read.
+    `progress` hears a count and the fraction read (of about `expected` records, `read_progress`) every
+    `PROGRESS_RECORDS` records; it may raise to cancel the read.
     """
     try:
         reader = open_log(path, fmt, robot, lenient)
@@ -102,7 +103,7 @@ def read_records(path: Path, fmt: str, robot: int | None = None, lenient: bool =
             for record in reader.messages():
                 records.append(record)
                 if progress is not None and len(records) % PROGRESS_RECORDS == 0:
-                    progress(f"read {len(records):,} records")
+                    progress(f"read {len(records):,} records", records_fraction(len(records), expected))
         finally:
             reader.close()
     except (OSError, ValueError):
@@ -114,13 +115,14 @@ def read_records(path: Path, fmt: str, robot: int | None = None, lenient: bool =
 
 
 def load_log(path: Path, fmt: str = "auto", lenient: bool = False, fov_deg: float | None = None,
-             range_m: tuple[float, float] | None = None, progress: Progress | None = None) -> LogData:
+             range_m: tuple[float, float] | None = None, progress: Report | None = None) -> LogData:
     """Read a laser log completely, cropped like `slamdesk log --fov-deg/--range-m` when asked; a ValueError
-    (or OSError) with a reason when it cannot be replayed."""
+    (or OSError) with a reason when it cannot be replayed. `progress` hears how far the whole read got."""
     path = Path(path)
     fmt = detect_format(path) if fmt == "auto" else fmt
-    reader, records = read_records(path, fmt, None, lenient, progress)
-    steps = tuple(laser_steps(records, fov_deg, range_m))
+    expected = expected_records([path], "laser")
+    reader, records = read_records(path, fmt, None, lenient, stage(progress, 0.0, READ_SHARE), expected)
+    steps = _steps(records, fov_deg, range_m, stage(progress, READ_SHARE, 1.0))
     if not steps:
         if any(isinstance(r, LandmarkSighting) for r in records):
             raise ValueError(f"{path}: this log has landmark sightings but no laser scans (open it as a "
@@ -132,6 +134,18 @@ def load_log(path: Path, fmt: str = "auto", lenient: bool = False, fov_deg: floa
     times = np.maximum.accumulate(scale * (stamps - stamps[0]))
     skipped = int(getattr(reader, "skipped", 0))
     return LogData(path, fmt, steps, tuple(float(t) for t in times), skipped, _reach_m(steps))
+
+
+def _steps(records: list[LogRecord], fov_deg: float | None, range_m: tuple[float, float] | None,
+           progress: StageReport | None) -> tuple[LogStep, ...]:
+    """`slamdesk log`'s laser steps of the records, with the fraction of the scans done every PROGRESS_STEPS."""
+    scans = sum(1 for r in records if isinstance(r, Scan)) if progress is not None else 0
+    steps: list[LogStep] = []
+    for found in laser_steps(records, fov_deg, range_m):
+        steps.append(found)
+        if progress is not None and len(steps) % PROGRESS_STEPS == 0:
+            progress(f"prepared {len(steps):,} of {scans:,} scans", len(steps) / max(1, scans))
+    return tuple(steps)
 
 
 def _reach_m(steps: tuple[LogStep, ...]) -> float:

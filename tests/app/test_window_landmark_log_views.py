@@ -1,5 +1,5 @@
-"""A landmark log in the window: its own legend, the landmark RMSE of `slamdesk log`, and Tools > Sweep
-with the options the log was opened with (small synthetic MRCLAM folders)."""
+"""A landmark log in the window: its own legend, the landmark RMSE of `slamdesk log`, a percentage while it is
+read, and Tools > Sweep with the options the log was opened with (small synthetic MRCLAM folders)."""
 
 from __future__ import annotations
 
@@ -9,12 +9,14 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from PySide6.QtWidgets import QPushButton
 
 from app.cli import main
 from app.sweep import spec as sweep_spec
 from app.sweep.tasks import command_argv, plan, run_task
 from app.window.connect_dialog import ConnectChoice
 from app.window.log_options import LogOptions
+from app.window.log_replay import CANCELLED
 from app.window.main_window import MainWindow
 from app.window.map_legend import SIGHTINGS_NAME, SURVEYED_NAME
 from app.window.sweep_dialog import open_sweep_dialog
@@ -105,6 +107,39 @@ def test_a_log_without_a_survey_shows_no_rmse_and_the_lab_none_at_all(  # type: 
     with qtbot.waitSignal(window.redrawn, timeout=10_000):
         window.connect_source(ConnectChoice("sim", "lab", 1))
     assert not window.status.score.isVisible() and window.status.people.isVisible()
+
+
+def test_reading_shows_a_rising_percentage_and_cancel_still_stops_it(  # type: ignore[no-untyped-def]
+        qtbot, make_window, tmp_path: Path) -> None:
+    folder = write_circuit(tmp_path / "long", robots=(1,), seconds=1500.0)  # 75,000 odometry rows
+    window = make_window()
+    replay = window.log_replay
+    seen: list[tuple[int, int, int]] = []  # (percent, the box's value, its maximum)
+    replay.percent.connect(lambda p: seen.append((p, replay.progress_box.value(), replay.progress_box.maximum())))
+    _open(qtbot, window, folder, LogOptions())
+    percents = [p for p, _, _ in seen]
+    assert percents == sorted(percents) and len(set(percents)) >= 8 and percents[-1] >= 90 and max(percents) <= 99
+    assert all(value == p and maximum == 100 for p, value, maximum in seen)  # the box shows it, out of 100
+    assert replay.progress_box is None and window.replay_path == folder  # the box closed, the replay runs
+
+    window.connect_source(ConnectChoice("sim", "lab", 1))
+    started: list[object] = []
+    replay.loaded.connect(started.append)
+    clicked: list[int] = []
+
+    def cancel_midway(percent: int) -> None:
+        box = replay.progress_box
+        if percent >= 20 and box is not None and not clicked:
+            clicked.append(percent)
+            next(b for b in box.findChildren(QPushButton) if b.text() == "Cancel").click()
+
+    replay.percent.connect(cancel_midway)
+    with qtbot.waitSignal(replay.load_failed, timeout=20_000) as failed:
+        replay.open_log(folder, LogOptions())
+    assert failed.args[0] == CANCELLED and clicked and replay.progress_box is None
+    before = window.model.version
+    qtbot.waitUntil(lambda: window.model.version > before + 5, timeout=10_000)  # the lab runs on
+    assert not started and window.replay_path is None
 
 
 def test_a_sweep_on_a_mrclam_robot_runs_slamdesk_log_with_the_logs_options(  # type: ignore[no-untyped-def]
