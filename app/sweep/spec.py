@@ -48,7 +48,7 @@ SWEEP_KEYS = {"backends", "metric", "goal", "params"}
 INPUT_KEYS = {
     "sim": {"kind", "world", "drive", "seconds", "seeds", "seed"},
     "session": {"kind", "path", "start"},
-    "log": {"kind", "path", "format", "robot", "max_steps", "fov_deg", "range_m", "lenient"},
+    "log": {"kind", "path", "format", "robot", "association", "max_steps", "fov_deg", "range_m", "lenient"},
 }
 
 

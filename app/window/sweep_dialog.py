@@ -225,9 +225,6 @@ class SweepDialog(QDialog):
         close.clicked.connect(self.close)
         self.stop_button.setEnabled(False)
         self.apply_button.setEnabled(False)
-        if self.source.problem:  # a sweep must run what the window replays, or not at all
-            self.run_button.setEnabled(False)
-            self.status.setText(f"Cannot sweep this log: {self.source.problem}")
         row = QHBoxLayout()
         row.addStretch(1)
         for button in (self.run_button, self.stop_button, self.apply_button, close):
@@ -247,7 +244,7 @@ class SweepDialog(QDialog):
                           "goal": self.goal_box.currentText()}, "inputs": [item], "grid": grid}
 
     def start(self) -> None:
-        if self.running or self.source.problem:
+        if self.running:
             return
         self.tasks, self.results = [], {}
         self.worker = SweepThread(self.spec_tree(), self.params, self.out_dir, self.workers.value(), self)

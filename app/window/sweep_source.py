@@ -3,13 +3,8 @@ with the options it was opened with.
 
 A log is swept through `slamdesk log`, so its `[[inputs]]` table carries the
 options the window read it with (`log_options.LogOptions`): `robot` for a
-MRCLAM folder of several robots, `lenient`, and a laser log's `fov_deg` /
-`range_m` crop. The sweep spec has no `association` key yet
-(`app.sweep.spec.INPUT_KEYS`): `slamdesk log` then takes the dataset's ids when
-the log has them, which is the window's default too; a log opened with our
-association on a log with ids cannot be swept as it replays, and
-`SweepSource.problem` says so instead of sweeping another run than the one on
-screen.
+MRCLAM folder of several robots, a landmark log's `association`, `lenient`,
+and a laser log's `fov_deg` / `range_m` crop.
 """
 
 from __future__ import annotations
@@ -18,7 +13,6 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import TYPE_CHECKING
 
-from app.sweep.spec import INPUT_KEYS
 from app.window.landmark_log import LandmarkLogData
 from app.window.log_options import LogOptions
 
@@ -40,7 +34,6 @@ class SweepSource:
     options: tuple[tuple[str, object], ...] = ()  # e.g. (("robot", 3), ("association", "ours"))
     landmarks: bool = False  # a landmark log: only the landmark EKF runs it
     surveyed: bool = False  # ... with surveyed landmarks to score the map against
-    problem: str = ""  # why this source cannot be swept as the window replays it ("" if it can)
 
     def describe(self) -> str:
         if self.kind in ("session", "log"):
@@ -53,27 +46,20 @@ def _shown(value: object) -> str:
     return "on" if value is True else str(value)
 
 
-def log_input_options(options: LogOptions, data: LandmarkLogData | None) -> tuple[tuple[tuple[str, object], ...], str]:
-    """The `[[inputs]]` options of a log opened with `options` (`data` as read), and a problem, if any."""
-    allowed = INPUT_KEYS["log"]
+def log_input_options(options: LogOptions, data: LandmarkLogData | None) -> tuple[tuple[str, object], ...]:
+    """The `[[inputs]]` options of a log opened with `options` (`data` as read)."""
     out: list[tuple[str, object]] = []
-    problem = ""
     if options.robot is not None:
         out.append(("robot", options.robot))
     if isinstance(data, LandmarkLogData):
-        default = "ids" if all(b.has_ids for b in data.batches) else "ours"  # `slamdesk log`'s own choice
-        if "association" in allowed:
-            out.append(("association", data.association))
-        elif data.association != default:
-            problem = (f"the log replays with association {data.association}, and a sweep spec cannot say so yet "
-                       f"(slamdesk sweep would run association {default}): reopen it with {default} to sweep it")
+        out.append(("association", data.association))
     if options.lenient:
         out.append(("lenient", True))
     if options.fov_deg is not None:
         out.append(("fov_deg", options.fov_deg))
     if options.range_m is not None:
         out.append(("range_m", f"{options.range_m[0]:g}:{options.range_m[1]:g}"))
-    return tuple(out), problem
+    return tuple(out)
 
 
 def sweep_source(window: MainWindow) -> SweepSource:
@@ -82,9 +68,8 @@ def sweep_source(window: MainWindow) -> SweepSource:
     options = replayed.options
     if replay is not None and options is not None:
         data = replayed.landmark_log
-        found, problem = log_input_options(options, data)
-        return SweepSource("log", path=str(replay), options=found, landmarks=data is not None,
-                           surveyed=data is not None and bool(data.surveyed), problem=problem)
+        return SweepSource("log", path=str(replay), options=log_input_options(options, data),
+                           landmarks=data is not None, surveyed=data is not None and bool(data.surveyed))
     if replay is not None:
         return SweepSource("session", path=str(replay))
     choice = window.last_choice()

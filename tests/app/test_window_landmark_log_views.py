@@ -143,31 +143,27 @@ def test_reading_shows_a_rising_percentage_and_cancel_still_stops_it(  # type: i
 
 
 def test_a_sweep_on_a_mrclam_robot_runs_slamdesk_log_with_the_logs_options(  # type: ignore[no-untyped-def]
-        qtbot, make_window, tmp_path: Path, monkeypatch) -> None:
+        qtbot, make_window, tmp_path: Path) -> None:
     folder = write_circuit(tmp_path / "circuit", robots=(1, 2))  # two robots: `slamdesk log` needs --robot
     window = make_window(connect=False)
     _open(qtbot, window, folder, LogOptions(robot=2, association="ids", lenient=True))
     dialog = open_sweep_dialog(window)
-    assert dialog.source.describe() == "log circuit (robot 2, lenient on)"
+    assert dialog.source.describe() == "log circuit (robot 2, association ids, lenient on)"
     assert [dialog.backend_box.itemText(i) for i in range(dialog.backend_box.count())] == ["ekf"]
     assert dialog.metric_box.currentText() == "landmark_rmse_m.slam" and dialog.run_button.isEnabled()
     spec = sweep_spec.parse_spec(dialog.spec_tree(), folder / "dialog.toml")
     task = plan(spec)[0]
     argv = command_argv(task, tmp_path / "out")
     assert argv[argv.index("--robot") + 1] == "2" and "--lenient" in argv
+    assert argv[argv.index("--association") + 1] == "ids"
     result = run_task(task)
     assert result.status == "ok", result.error
     assert result.metrics["robot"] == 2 and np.isfinite(result.metrics["landmark_rmse_m"]["slam"])
     dialog.close()
 
-    _open(qtbot, window, folder, LogOptions(robot=1, association="ours"))  # the spec cannot say "ours" yet
-    dialog = open_sweep_dialog(window)
-    assert not dialog.run_button.isEnabled() and "association ours" in dialog.status.text()
-    dialog.start()
-    assert dialog.worker is None  # refused: it would have swept the dataset's ids instead
-    dialog.close()
-    monkeypatch.setitem(sweep_spec.INPUT_KEYS, "log", sweep_spec.INPUT_KEYS["log"] | {"association"})
-    dialog = open_sweep_dialog(window)  # once the spec has the key, the association goes with the log
+    _open(qtbot, window, folder, LogOptions(robot=1, association="ours"))
+    dialog = open_sweep_dialog(window)  # the association goes with the log
+    assert dialog.source.describe() == "log circuit (robot 1, association ours)"
     task = plan(sweep_spec.parse_spec(dialog.spec_tree(), folder / "dialog.toml"))[0]
     argv = command_argv(task, tmp_path / "out")
     assert dialog.run_button.isEnabled() and argv[argv.index("--association") + 1] == "ours"
