@@ -71,7 +71,7 @@ class DepthParams(Section):
     # at 4 m. Samples this close behind the nearest (x z^2) are the same surface, and the pseudo-scan takes
     # their mean; 0 keeps seed 001's nearest sample.
     band_surface_mm_per_m2: float = param(8.0, lo=0.0, hi=50.0, step=0.5, unit="mm/m^2",
-                                          label="Band surface spread")
+                                          label="Surface spread")
 
     def __post_init__(self) -> None:
         Section.__post_init__(self)
